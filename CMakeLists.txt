@@ -1,0 +1,88 @@
+cmake_minimum_required(VERSION 3.22)
+project(peic VERSION 0.1.0 DESCRIPTION "GP-enhanced EIC/PEIC control of underactuated balance robots" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PEIC_BUILD_TESTS "Build the tests" ON)
+option(PEIC_BUILD_BENCH "Build the benchmarks" ON)
+option(PEIC_BUILD_APPS "Build the programs (needs MuJoCo and LCM)" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(PeicDependencies)   # finds every dependency, names the Debian package when one is missing
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# ---- core library peic::peic: gp/, dynamics/, control/, rt/ (no MuJoCo, no LCM) ----
+file(GLOB PEIC_CORE_SOURCES CONFIGURE_DEPENDS
+  src/core/*.cpp src/dynamics/*.cpp src/gp/*.cpp src/control/*.cpp src/rt/*.cpp)
+add_library(peic STATIC ${PEIC_CORE_SOURCES})
+add_library(peic::peic ALIAS peic)
+set_target_properties(peic PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME peic)
+target_include_directories(peic PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(peic PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
+                           PRIVATE ${PEIC_URDFDOM_TARGETS} yaml-cpp)
+target_compile_definitions(peic PUBLIC PEIC_VERSION="${PROJECT_VERSION}")
+
+# ---- LCM message types (generated with lcm-gen into the build tree) ----
+add_subdirectory(lcm_types)
+
+if(PEIC_BUILD_APPS)
+  # ---- peic::sim: the MuJoCo plant (never includes control/) ----
+  file(GLOB PEIC_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
+  add_library(peic_sim STATIC ${PEIC_SIM_SOURCES})
+  add_library(peic::sim ALIAS peic_sim)
+  set_target_properties(peic_sim PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME sim)
+  target_include_directories(peic_sim PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(peic_sim PUBLIC Eigen3::Eigen mujoco::mujoco)
+
+  # ---- peic::lcm: LCM glue (message conversion, transport) ----
+  file(GLOB PEIC_LCM_SOURCES CONFIGURE_DEPENDS src/lcm/*.cpp)
+  add_library(peic_lcm STATIC ${PEIC_LCM_SOURCES} ${PEIC_LCM_STUB_SOURCE})
+  add_library(peic::lcm ALIAS peic_lcm)
+  set_target_properties(peic_lcm PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME lcm)
+  target_include_directories(peic_lcm PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(peic_lcm PUBLIC peic_lcm_types PkgConfig::LCM Eigen3::Eigen)
+
+  add_subdirectory(apps)
+endif()
+
+if(PEIC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(test)
+endif()
+if(PEIC_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+# ---- install: headers, library, generated LCM headers, apps, models, configs, peicConfig.cmake ----
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/peic DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS peic EXPORT peicTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS peic_lcm_types EXPORT peicTargets)
+if(PEIC_BUILD_APPS)
+  install(TARGETS peic_sim peic_lcm EXPORT peicTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
+install(DIRECTORY models configs DESTINATION ${CMAKE_INSTALL_DATADIR}/peic)
+install(EXPORT peicTargets NAMESPACE peic:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)
+configure_package_config_file(cmake/peicConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/peicConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/peicConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/peicConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/peicConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)

@@ -1,0 +1,117 @@
+#include "peic/lcm/transport.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+
+#include "peic/core/error.hpp"
+#include "peic/rt/periodic_clock.hpp"
+
+namespace peic::lcm {
+
+Node::Node(const std::string& url) : lcm_(std::make_unique<::lcm::LCM>(url)) {
+  if (!lcm_->good())
+    throw Error("LCM could not start on '" + url +
+                "'. If multicast has no route, run as root: ip link set lo multicast on; "
+                "ip route add 224.0.0.0/4 dev lo (scripts/lcm-loopback)");
+}
+
+Node::~Node() { stop(); }
+
+void Node::start() {
+  if (running_.exchange(true)) return;
+  thread_ = std::thread([this] {
+    while (running_.load(std::memory_order_relaxed)) lcm_->handleTimeout(20);
+  });
+}
+
+void Node::stop() {
+  if (!running_.exchange(false)) return;
+  if (thread_.joinable()) thread_.join();
+}
+
+int Node::publish_raw(const std::string& channel, const void* data, int size) {
+  return lcm_->publish(channel, data, static_cast<unsigned int>(size));
+}
+
+StateListener::StateListener(Node& node, const std::string& channel, int expected_joints, std::int32_t sender_id)
+    : expected_joints_(expected_joints), sender_id_(sender_id) {
+  node.lcm().subscribe(channel, &StateListener::on_message, this);
+}
+
+void StateListener::on_message(const ::lcm::ReceiveBuffer* rbuf, const std::string&) {
+  const std::int64_t now = rt::monotonic_ns();
+  const DecodeStatus s = decode_state(rbuf->data, static_cast<int>(rbuf->data_size), msg_, expected_joints_);
+  if (s == DecodeStatus::kMalformed || s == DecodeStatus::kBadDimension) {
+    counters_.malformed.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (sender_id_ >= 0 && msg_.sender_id != sender_id_) {
+    counters_.other_sender.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (msg_.sequence <= last_sequence_) {
+    counters_.out_of_order.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  last_sequence_ = msg_.sequence;
+  StateSample out;
+  out.utime = msg_.utime;
+  out.sequence = msg_.sequence;
+  out.sender_id = msg_.sender_id;
+  out.status = msg_.status;
+  out.num_joints = msg_.num_joints;
+  out.valid = (s == DecodeStatus::kOk);
+  out.receive_ns = now;
+  std::copy(msg_.position.begin(), msg_.position.end(), out.position);
+  std::copy(msg_.velocity.begin(), msg_.velocity.end(), out.velocity);
+  std::copy(msg_.applied_input.begin(), msg_.applied_input.end(), out.applied_input);
+  if (out.valid) {
+    counters_.accepted.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    counters_.non_finite.fetch_add(1, std::memory_order_relaxed);
+  }
+  box_.write(out);
+}
+
+CommandListener::CommandListener(Node& node, const std::string& channel, int expected_inputs, std::int32_t sender_id)
+    : expected_inputs_(expected_inputs), sender_id_(sender_id) {
+  node.lcm().subscribe(channel, &CommandListener::on_message, this);
+}
+
+void CommandListener::on_message(const ::lcm::ReceiveBuffer* rbuf, const std::string&) {
+  const std::int64_t now = rt::monotonic_ns();
+  const DecodeStatus s = decode_command(rbuf->data, static_cast<int>(rbuf->data_size), msg_, expected_inputs_);
+  if (s == DecodeStatus::kNonFinite) {
+    counters_.non_finite.fetch_add(1, std::memory_order_relaxed);  // never applied
+    return;
+  }
+  if (s != DecodeStatus::kOk) {
+    counters_.malformed.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (sender_id_ >= 0 && msg_.sender_id != sender_id_) {
+    counters_.other_sender.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  // Commands echo the state's sequence; a repeat of the last answered state
+  // (e.g. a safe command re-sent) is allowed, an older one is not.
+  if (msg_.sequence < last_sequence_) {
+    counters_.out_of_order.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  last_sequence_ = msg_.sequence;
+  CommandSample out;
+  out.utime = msg_.utime;
+  out.sequence = msg_.sequence;
+  out.sender_id = msg_.sender_id;
+  out.mode = msg_.mode;
+  out.num_inputs = msg_.num_inputs;
+  out.controller_utime = msg_.controller_utime;
+  out.receive_ns = now;
+  std::copy(msg_.input.begin(), msg_.input.end(), out.input);
+  counters_.accepted.fetch_add(1, std::memory_order_relaxed);
+  box_.write(out);
+}
+
+}  // namespace peic::lcm
