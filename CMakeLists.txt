@@ -46,6 +46,17 @@ if(PEIC_BUILD_APPS)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(peic_sim PUBLIC Eigen3::Eigen mujoco::mujoco)
 
+  # ---- peic::experiment: in-process closed loop (controller + MuJoCo plant + sensors) ----
+  # Sits above control/ and sim/ so that neither includes the other.
+  file(GLOB PEIC_EXPERIMENT_SOURCES CONFIGURE_DEPENDS src/experiment/*.cpp)
+  add_library(peic_experiment_lib STATIC ${PEIC_EXPERIMENT_SOURCES})
+  add_library(peic::experiment ALIAS peic_experiment_lib)
+  set_target_properties(peic_experiment_lib PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME experiment)
+  target_include_directories(peic_experiment_lib PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(peic_experiment_lib PUBLIC peic::peic peic::sim)
+
   # ---- peic::lcm: LCM glue (message conversion, transport) ----
   file(GLOB PEIC_LCM_SOURCES CONFIGURE_DEPENDS src/lcm/*.cpp)
   add_library(peic_lcm STATIC ${PEIC_LCM_SOURCES} ${PEIC_LCM_STUB_SOURCE})
@@ -74,7 +85,7 @@ install(TARGETS peic EXPORT peicTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS peic_lcm_types EXPORT peicTargets)
 if(PEIC_BUILD_APPS)
-  install(TARGETS peic_sim peic_lcm EXPORT peicTargets
+  install(TARGETS peic_sim peic_lcm peic_experiment_lib EXPORT peicTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 install(DIRECTORY models configs DESTINATION ${CMAKE_INSTALL_DATADIR}/peic)

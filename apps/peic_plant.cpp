@@ -1,0 +1,300 @@
+// peic_plant: the MuJoCo "robot" as its own process. Publishes the sensed
+// state (encoder angles, velocity estimates; never accelerations or
+// simulator internals) once per control period and applies the newest
+// command with a zero-order hold. An amplifier-style watchdog zeroes the
+// input when no fresh command has come for --watchdog-ms.
+#include <signal.h>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/cli.hpp"
+#include "peic/control/config.hpp"
+#include "peic/core/error.hpp"
+#include "peic/experiment/closed_loop.hpp"
+#include "peic/lcm/transport.hpp"
+#include "peic/rt/histogram.hpp"
+#include "peic/rt/periodic_clock.hpp"
+#include "peic/sim/plant.hpp"
+#include "peic/sim/sensors.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: peic_plant --config EXPERIMENT.yaml [options]\n"
+    "Runs the MuJoCo plant of an experiment and talks to a controller over LCM.\n"
+    "  --config FILE         experiment config (robot, plant MJCF, sensors, rate)\n"
+    "  --plant-model FILE    another MJCF of the same robot (default: the config's plant.mjcf)\n"
+    "  --lockstep            advance one period only when the command answering the last state came (default)\n"
+    "  --realtime            physics paced by the wall clock, state published every period regardless\n"
+    "  --duration S          plant time to run (default: the config's duration_s)\n"
+    "  --watchdog-ms MS      no fresh command for this long -> input zero, flagged (default 20; lockstep 1000)\n"
+    "  --exit-after-silence S  lockstep: exit 3 when no command came for this long (default 5)\n"
+    "  --lcm-url URL         (default udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --state-channel NAME  (default PEIC_STATE)   --command-channel NAME (default PEIC_COMMAND)\n"
+    "  --sender-id N         this plant's id in its states (default 1)\n"
+    "  --controller-id N     accept commands only from this sender (default: any)\n"
+    "  --summary FILE        JSON: periods run, divergence (non-finite, joint range, balance), round trip, watchdog\n"
+    "  --balance-limit RAD   |unactuated angle| beyond this counts as lost balance (default: the config's)\n"
+    "  --inject-nan-at S     fault injection: publish one state with a NaN angle at plant time S\n"
+    "  --truth-csv FILE      write the true state per period, model coordinates (evaluation only; never sent)\n"
+    "  --repo DIR            where the config's relative paths start (default: the source tree)\n"
+    "Exit status: 0 done, 1 setup error, 2 usage, 3 controller silent (lockstep), 4 simulation became non-finite.\n";
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+struct TruthRow {
+  double t;
+  std::int64_t seq;
+  std::vector<double> q, qd, u;
+  int status;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  peic::cli::Args args(argc, argv, kUsage);
+  args.allow({"config", "plant-model", "lockstep", "realtime", "duration", "watchdog-ms", "exit-after-silence",
+              "lcm-url", "state-channel", "command-channel", "sender-id", "controller-id", "truth-csv", "repo", "summary", "balance-limit", "inject-nan-at"});
+  if (args.has("lockstep") && args.has("realtime")) args.fail("--lockstep and --realtime exclude each other");
+  const bool realtime = args.has("realtime");
+  const std::string repo = peic::cli::data_root(args);
+
+  try {
+    peic::ExperimentConfig cfg = peic::load_experiment_config(args.required("config"));
+    if (args.has("plant-model")) cfg.mjcf = peic::cli::absolute(args.str("plant-model"));
+    const peic::experiment::RobotDescription rd = peic::experiment::robot_description(cfg.robot);
+    peic::sim::MujocoPlant plant(peic::ExperimentConfig::resolve(repo, cfg.mjcf), rd.joints, rd.num_actuated);
+    peic::sim::SensorModel sensors(peic::experiment::sensor_options(cfg));
+    const int N = plant.dof(), n = plant.num_inputs();
+    const double T = 1.0 / cfg.rate_hz;
+    const int substeps = static_cast<int>(std::lround(T / plant.timestep()));
+    if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
+      throw peic::Error("the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
+                        std::to_string(plant.timestep()) + " s");
+    const double duration = args.num("duration", cfg.duration_s);
+    const auto periods = static_cast<std::int64_t>(std::llround(duration * cfg.rate_hz));
+    const auto period_us = static_cast<std::int64_t>(std::llround(T * 1e6));
+    // Lockstep: plant time stands still while it waits, so the watchdog can be long.
+    const double watchdog_s = args.num("watchdog-ms", realtime ? 20.0 : 1000.0) * 1e-3;
+    const auto watchdog_ns = static_cast<std::int64_t>(watchdog_s * 1e9);
+    const double silence_s = args.num("exit-after-silence", 5.0);
+    const std::int32_t sender_id = static_cast<std::int32_t>(args.integer("sender-id", 1));
+    const std::string state_ch = args.str("state-channel", "PEIC_STATE");
+    const std::string cmd_ch = args.str("command-channel", "PEIC_COMMAND");
+
+    peic::lcm::Node node(args.str("lcm-url", peic::lcm::kDefaultUrl));
+    peic::lcm::CommandListener commands(node, cmd_ch, n, static_cast<std::int32_t>(args.integer("controller-id", -1)));
+    node.start();
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+
+    Eigen::VectorXd q0 = Eigen::VectorXd::Zero(N);
+    if (!cfg.initial_q.empty()) q0 = Eigen::Map<const Eigen::VectorXd>(cfg.initial_q.data(), cfg.initial_q.size());
+    plant.reset(q0);
+    sensors.reset(plant.q());
+
+    peic::lcmt_robot_state msg{};
+    msg.sender_id = sender_id;
+    msg.num_joints = static_cast<int8_t>(N);
+    msg.position.assign(N, 0.0);
+    msg.velocity.assign(N, 0.0);
+    msg.applied_input.assign(N, 0.0);
+
+    std::vector<TruthRow> truth;
+    const bool want_truth = args.has("truth-csv");
+    if (want_truth) truth.reserve(static_cast<std::size_t>(periods) + 1);
+
+    Eigen::VectorXd qm, qdm, u = Eigen::VectorXd::Zero(n);
+    peic::lcm::CommandSample cmd;
+    std::uint64_t cmd_version = 0;
+    std::int64_t last_cmd_ns = peic::rt::monotonic_ns();  // start of the run counts as "fresh"
+    std::int64_t commands_applied = 0, watchdog_periods = 0;
+    int status = 0;
+
+    const std::int64_t inject_nan_at =
+        args.has("inject-nan-at") ? static_cast<std::int64_t>(std::llround(args.num("inject-nan-at", 0) * cfg.rate_hz)) : -1;
+    // Round trip: from publishing state k to receiving the command that echoes k.
+    constexpr int kSent = 1024;
+    std::vector<std::int64_t> sent_ns(kSent, 0);
+    peic::rt::LatencyHistogram round_trip;
+    auto publish_state = [&](std::int64_t k) {
+      sensors.sample(plant.q(), qm, qdm);
+      msg.utime = k * period_us;
+      msg.sequence = k;
+      msg.status = status;
+      for (int i = 0; i < N; ++i) {
+        msg.position[i] = qm[i];
+        msg.velocity[i] = qdm[i];
+        msg.applied_input[i] = i < n ? u[i] : 0.0;
+      }
+      sent_ns[k % kSent] = peic::rt::monotonic_ns();
+      if (k == inject_nan_at) msg.position[0] = std::nan("");  // a broken encoder reading
+      node.lcm().publish(state_ch, &msg);
+      if (want_truth) {
+        const Eigen::VectorXd q = rd.to_model(plant.q()), qd = rd.to_model(plant.qd());  // model coordinates
+        truth.push_back({k * T, k, {q.data(), q.data() + N}, {qd.data(), qd.data() + N}, {u.data(), u.data() + n}, status});
+      }
+    };
+    auto take_command = [&](std::int64_t answering) -> bool {
+      // newest command; true if it answers state `answering` (or a later one)
+      if (commands.read_newer(cmd, &cmd_version)) {
+        last_cmd_ns = cmd.receive_ns;
+        if (cmd.sequence >= 0 && cmd.sequence <= answering && answering - cmd.sequence < kSent)
+          if (const std::int64_t t0 = sent_ns[cmd.sequence % kSent]; t0 > 0 && cmd.receive_ns >= t0)
+            round_trip.record((cmd.receive_ns - t0) * 1e-3);
+        for (int i = 0; i < n; ++i) u[i] = cmd.mode == peic::lcmt_robot_command::MODE_RUN ? cmd.input[i] : 0.0;
+        ++commands_applied;
+        status &= ~peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT;
+        return cmd.sequence >= answering;
+      }
+      return false;
+    };
+    auto watchdog = [&] {
+      if (peic::rt::monotonic_ns() - last_cmd_ns > watchdog_ns) {
+        if (!(status & peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT))
+          std::fprintf(stderr, "peic_plant: no command for %.0f ms: input set to zero\n", watchdog_s * 1e3);
+        u.setZero();
+        status |= peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT;
+        ++watchdog_periods;
+      }
+    };
+
+    std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
+                 cfg.robot.c_str(), realtime ? "realtime" : "lockstep", N, cfg.rate_hz, substeps, plant.timestep(),
+                 static_cast<long long>(periods));
+    int exit_code = 0;
+    bool diverged = false;
+    double diverge_time = -1.0;
+    std::string diverge_reason;
+    std::int64_t periods_run = 0;
+    const double balance_limit = args.num("balance-limit", cfg.balance_loss_limit);
+    peic::rt::PeriodicClock clock(static_cast<std::int64_t>(std::llround(plant.timestep() * 1e9)));
+    clock.start();
+    for (std::int64_t k = 0; k < periods && !g_stop; ++k) {
+      periods_run = k + 1;
+      publish_state(k);
+      if (!realtime) {
+        // lockstep: wait for the command answering state k; re-send the state
+        // now and then in case it was lost; zero the input when silent.
+        const std::int64_t sent = peic::rt::monotonic_ns();
+        std::int64_t resend = sent + 5'000'000;
+        bool answered = false;
+        while (!g_stop && !(answered = take_command(k))) {
+          const std::int64_t now = peic::rt::monotonic_ns();
+          if (now - sent > watchdog_ns) break;
+          if (now > resend) {
+            node.lcm().publish(state_ch, &msg);
+            resend = now + 5'000'000;
+          }
+          std::this_thread::sleep_for(std::chrono::microseconds(10));
+        }
+        if (!answered) {
+          watchdog();
+          if (peic::rt::monotonic_ns() - last_cmd_ns > static_cast<std::int64_t>(silence_s * 1e9)) {
+            std::fprintf(stderr, "peic_plant: controller silent for %.1f s at t = %.3f s: stopping\n", silence_s, k * T);
+            exit_code = 3;
+            break;
+          }
+        }
+        plant.set_input(u);
+        plant.step(substeps);
+      } else {
+        // realtime: one physics step per timestep of wall time; the newest
+        // command takes effect at the next physics step after it arrives.
+        for (int j = 0; j < substeps; ++j) {
+          clock.wait_next();
+          take_command(k);
+          watchdog();
+          plant.set_input(u);
+          plant.step(1);
+        }
+      }
+      if (!diverged) {
+        const Eigen::VectorXd qj = plant.q();
+        if (!qj.allFinite() || !plant.qd().allFinite()) {
+          diverge_reason = "non-finite state";
+        } else {
+          const Eigen::VectorXd qm_true = rd.to_model(qj);
+          for (int i = n; i < N && diverge_reason.empty(); ++i)
+            if (std::abs(qm_true[i]) > balance_limit) diverge_reason = "lost balance: |q_u| > " + std::to_string(balance_limit) + " rad";
+          for (int i = 0; i < N && diverge_reason.empty(); ++i) {
+            double lo, hi;
+            if (plant.joint_range(i, lo, hi) && (qj[i] < lo + 1e-3 || qj[i] > hi - 1e-3))
+              diverge_reason = "left the joint range: joint " + std::to_string(i + 1);
+          }
+        }
+        if (!diverge_reason.empty()) {
+          diverged = true;
+          diverge_time = (k + 1) * T;
+          std::fprintf(stderr, "peic_plant: diverged at t = %.3f s: %s\n", diverge_time, diverge_reason.c_str());
+        }
+      }
+      if (!plant.q().allFinite() || !plant.qd().allFinite()) {
+        status |= peic::lcmt_robot_state::STATUS_PLANT_FAULT;
+        publish_state(k + 1);
+        std::fprintf(stderr, "peic_plant: the simulation became non-finite at t = %.3f s\n", (k + 1) * T);
+        exit_code = 4;
+        break;
+      }
+    }
+    node.stop();
+    if (args.has("summary")) {
+      const std::string path = args.str("summary"), tmp = path + ".tmp";
+      std::FILE* f = std::fopen(tmp.c_str(), "w");
+      if (!f) throw peic::FileError(path, "cannot open for writing");
+      std::fprintf(f, "{\n  \"robot\": \"%s\",\n  \"mode\": \"%s\",\n  \"rate_hz\": %.6g,\n  \"periods\": %lld,\n",
+                   cfg.robot.c_str(), realtime ? "realtime" : "lockstep", cfg.rate_hz, static_cast<long long>(periods_run));
+      std::fprintf(f, "  \"duration_s\": %.6f,\n  \"diverged\": %s,\n  \"diverge_time_s\": %.6f,\n  \"diverge_reason\": \"%s\",\n",
+                   periods_run * T, diverged ? "true" : "false", diverge_time, diverge_reason.c_str());
+      std::fprintf(f, "  \"commands_applied\": %lld,\n  \"watchdog_periods\": %lld,\n", static_cast<long long>(commands_applied),
+                   static_cast<long long>(watchdog_periods));
+      std::fprintf(f, "  \"commands\": {\"malformed\": %llu, \"non_finite\": %llu, \"other_sender\": %llu, \"out_of_order\": %llu},\n",
+                   static_cast<unsigned long long>(commands.counters().malformed.load()),
+                   static_cast<unsigned long long>(commands.counters().non_finite.load()),
+                   static_cast<unsigned long long>(commands.counters().other_sender.load()),
+                   static_cast<unsigned long long>(commands.counters().out_of_order.load()));
+      std::fprintf(f, "  \"round_trip_us\": {\"count\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f},\n",
+                   static_cast<unsigned long long>(round_trip.count()), round_trip.percentile(0.5), round_trip.percentile(0.99),
+                   round_trip.percentile(0.999), round_trip.max());
+      std::fprintf(f, "  \"exit_code\": %d\n}\n", exit_code);
+      if (std::fclose(f) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) throw peic::FileError(path, "could not write");
+    }
+    if (want_truth) {
+      const std::string path = args.str("truth-csv"), tmp = path + ".tmp";
+      std::ofstream f(tmp);
+      f << "t,sequence";
+      for (int i = 0; i < N; ++i) f << ",q" << i + 1;
+      for (int i = 0; i < N; ++i) f << ",qd" << i + 1;
+      for (int i = 0; i < n; ++i) f << ",u" << i + 1;
+      f << ",status\n";
+      f.precision(17);
+      for (const TruthRow& r : truth) {
+        f << r.t << ',' << r.seq;
+        for (double v : r.q) f << ',' << v;
+        for (double v : r.qd) f << ',' << v;
+        for (double v : r.u) f << ',' << v;
+        f << ',' << r.status << '\n';
+      }
+      f.close();
+      if (!f || std::rename(tmp.c_str(), path.c_str()) != 0) throw peic::FileError(path, "could not write");
+    }
+    std::fprintf(stderr, "peic_plant: done: %lld commands applied, %lld periods with the watchdog's zero input, "
+                 "%llu malformed and %llu non-finite commands dropped\n",
+                 static_cast<long long>(commands_applied), static_cast<long long>(watchdog_periods),
+                 static_cast<unsigned long long>(commands.counters().malformed.load()),
+                 static_cast<unsigned long long>(commands.counters().non_finite.load()));
+    return exit_code;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "peic_plant: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,23 @@
+# peic_bench: one Google Benchmark executable from every bench/*.cpp.
+#   ninja -C build peic_bench && ./build/bench/peic_bench --benchmark_filter=Gp
+# PEIC_NATIVE compiles the benchmark (and so the header-inline GP query path) with
+# -march=native; the library itself keeps the default flags (see the note below).
+option(PEIC_NATIVE "Compile peic_bench with -march=native" OFF)
+file(GLOB PEIC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(peic_bench ${PEIC_BENCH_SOURCES})
+target_link_libraries(peic_bench PRIVATE peic::peic benchmark::benchmark)
+# The control benchmarks build their controllers and record their sensor inputs with the
+# experiment helpers (make_controller, make_plant, run_closed_loop: MuJoCo).
+if(TARGET peic_experiment_lib)
+  target_link_libraries(peic_bench PRIVATE peic_experiment_lib)
+else()
+  message(WARNING "peic_bench needs peic_experiment_lib (PEIC_BUILD_APPS=ON) for BM_ControlStep/BM_BemSolve")
+endif()
+target_compile_definitions(peic_bench PRIVATE PEIC_BENCH_REPO="${PROJECT_SOURCE_DIR}")
+if(PEIC_NATIVE)
+  # Eigen's alignment must match the library's (built without -march=native): keep 16 bytes,
+  # so objects and heap blocks shared with libpeic have one layout and one allocator (plain
+  # malloc, as in the library); the wider AVX loads are then unaligned ones.
+  target_compile_options(peic_bench PRIVATE -march=native)
+  target_compile_definitions(peic_bench PRIVATE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()

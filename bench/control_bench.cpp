@@ -1,0 +1,121 @@
+// Control benchmarks (one thread), fixtures in control_fixture.hpp.
+//   BM_ControlStep/<case>: one BalanceController::step() as the loop calls it (GP means and
+//     variances of every channel, gp_passes = 2, BEM warm-started from the last step, law,
+//     saturation) on replayed closed-loop sensor readings; the replay restarts (controller
+//     reset, BEM back to 0) when it wraps. Cases furuta_eic_gp, leg_peic_gp, leg_eic_model.
+//   BM_BemSolve/<robot>: the Ceres TinySolver BEM solve alone, eq. (20), with the inputs
+//     (q, qd, v^ext) and the warm start (the previous step's estimate) each replayed step
+//     had in the loop; the config's iteration and wall-time budget.
+//       furuta    : S^gp of furuta_eic_gp (GP mean with Jets, M = 256)
+//       leg       : S^gp of leg_peic_gp   (GP mean with Jets, M = 256)
+//       leg_model : the physical model of leg_eic_model
+// Each call is timed on its own (steady_clock, ~20 ns included); counters: p50_us, p99_us,
+// p999_us, max_us over the 200000 calls, allocs_per_call (heap allocations in the timed
+// loop / calls, alloc_counter.hpp), bem_iters (mean LM iterations), bem_fail (fraction of
+// failed solves), bem_timeouts (count).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "alloc_counter.hpp"
+#include "control_fixture.hpp"
+
+namespace {
+
+using peic::bench::ControlFixture;
+constexpr int kCalls = 200000;
+
+void report(benchmark::State& state, std::vector<double>& t, std::uint64_t allocs) {
+  std::sort(t.begin(), t.end());
+  const auto at = [&](double q) { return t[static_cast<std::size_t>(q * (t.size() - 1))]; };
+  state.counters["p50_us"] = at(0.50);
+  state.counters["p99_us"] = at(0.99);
+  state.counters["p999_us"] = at(0.999);
+  state.counters["max_us"] = t.back();
+  state.counters["allocs_per_call"] = static_cast<double>(allocs) / static_cast<double>(t.size());
+}
+
+void control_step(benchmark::State& state, const std::string& name) {
+  ControlFixture& f = peic::bench::control_fixture(name);
+  peic::control::BalanceController& c = *f.stack.controller;
+  c.reset();
+  const int K = static_cast<int>(f.readings.size());
+  std::vector<double> t;
+  t.reserve(kCalls);
+  peic::control::Command cmd;
+  long iters = 0, fails = 0, timeouts = 0;
+  int k = 0;
+  const std::uint64_t a0 = peic::bench::allocation_count();
+  for (auto _ : state) {
+    if (k == K) {
+      k = 0;
+      c.reset();
+    }
+    const peic::control::SensorReading& r = f.readings[k];
+    const auto t0 = std::chrono::steady_clock::now();
+    c.step(r, r.t, cmd);
+    benchmark::DoNotOptimize(cmd.u.data());
+    const auto t1 = std::chrono::steady_clock::now();
+    t.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    iters += c.data().bem.iterations;
+    fails += !c.data().bem.ok;
+    timeouts += c.data().bem.timed_out;
+    ++k;
+  }
+  const std::uint64_t allocs = peic::bench::allocation_count() - a0;
+  report(state, t, allocs);
+  state.counters["bem_iters"] = static_cast<double>(iters) / static_cast<double>(t.size());
+  state.counters["bem_fail"] = static_cast<double>(fails) / static_cast<double>(t.size());
+  state.counters["bem_timeouts"] = static_cast<double>(timeouts);
+  state.counters["replay_self"] = f.replay_self;
+  state.SetLabel(f.replay_self ? "own closed-loop replay" : "physical-controller replay");
+}
+
+void bem_solve(benchmark::State& state, const std::string& name) {
+  ControlFixture& f = peic::bench::control_fixture(name);
+  const peic::control::RobotModel& model = f.stack.controller->robot_model();
+  const peic::control::BemOptions opt = f.stack.controller->config().bem;
+  const int K = static_cast<int>(f.bem_q.size());
+  std::vector<double> t;
+  t.reserve(kCalls);
+  long iters = 0, fails = 0, timeouts = 0;
+  peic::VecNd qe;
+  int k = 0;
+  const std::uint64_t a0 = peic::bench::allocation_count();
+  for (auto _ : state) {
+    qe = f.bem_qe0[k];  // warm start: the previous step's estimate
+    const auto t0 = std::chrono::steady_clock::now();
+    const peic::control::BemStatus st = peic::control::solve_bem(model, opt, f.bem_q[k], f.bem_qd[k], f.bem_v[k], qe);
+    benchmark::DoNotOptimize(qe.data());
+    const auto t1 = std::chrono::steady_clock::now();
+    t.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    iters += st.iterations;
+    fails += !st.ok;
+    timeouts += st.timed_out;
+    k = (k + 1 == K) ? 0 : k + 1;
+  }
+  const std::uint64_t allocs = peic::bench::allocation_count() - a0;
+  report(state, t, allocs);
+  state.counters["bem_iters"] = static_cast<double>(iters) / static_cast<double>(t.size());
+  state.counters["bem_fail"] = static_cast<double>(fails) / static_cast<double>(t.size());
+  state.counters["bem_timeouts"] = static_cast<double>(timeouts);
+}
+
+const bool kRegistered = [] {
+  const std::pair<const char*, const char*> bem[] = {
+      {"furuta", "furuta_eic_gp"}, {"leg", "leg_peic_gp"}, {"leg_model", "leg_eic_model"}};
+  for (const auto& [robot, fixture] : bem)
+    benchmark::RegisterBenchmark((std::string("BM_BemSolve/") + robot).c_str(), bem_solve, std::string(fixture))
+        ->Iterations(kCalls)
+        ->Unit(benchmark::kMicrosecond);
+  for (const std::string& name : peic::bench::control_cases())
+    benchmark::RegisterBenchmark(("BM_ControlStep/" + name).c_str(), control_step, name)
+        ->Iterations(kCalls)
+        ->Unit(benchmark::kMicrosecond);
+  return true;
+}();
+
+}  // namespace

@@ -1,0 +1,62 @@
+# Furuta pendulum, GP-enhanced EIC with the constant nominal model S^n2
+# (Sec. V, Table I column S^n2). The GP model is produced by
+#   peic_learn --config configs/furuta_eic_gp_n2.yaml --out models/gp/furuta_n2.gpm
+# from the excitation section below (configs/README.md, "Learning pipeline").
+name: furuta_eic_gp_n2
+robot: furuta
+controller:
+  law: eic
+  model: gp
+  nominal: furuta_n2
+  gp_model: models/gp/furuta_n2.gpm
+  bem: {max_iterations: 20, time_budget_s: 5.0e-4, limit: 0.6, derivative: neglect}
+  # The paper's Furuta gains k = k0 + k1 Sigma (Sec. V), Sigma the GP variance of
+  # the channel (H_a^e: V^2, H_u^e: the nominal's units^2), bounded to [k0, k0 + k1].
+  gains:
+    kp1: {k0: 10, k1: 50, min: 10, max: 60}
+    kd1: {k0: 3, k1: 10, min: 3, max: 13}
+    kp2: {k0: 1000, k1: 500, min: 1000, max: 1500}
+    kd2: {k0: 100, k1: 200, min: 100, max: 300}
+plant:
+  urdf: models/furuta/furuta.urdf
+  mjcf: models/furuta/furuta.xml
+rate_hz: 400
+duration_s: 30
+# Ramp-in of the reference over the first second (trajectory.hpp): starting at rest
+# on theta1^d with qdot1^d(0) = 0.95 rad/s, the EIC asks for |qdd1*| ~ 60 rad/s^2 in
+# the first steps, far outside the learned data; the GP-EIC then falls within 0.1 s
+# (measured). The comparison runs the physical-model EIC with the same ramp.
+reference_ramp_s: 1.0
+input_limits: [10]
+balance_loss_limit: 0.3
+trajectory:                 # theta1^d = 0.5 sin t + 0.3 sin 1.5t rad (Sec. V)
+  - terms: [{amplitude: 0.5, omega: 1.0}, {amplitude: 0.3, omega: 1.5}]
+sensors:
+  counts_per_rev: [4096, 4096]
+  velocity_cutoff_hz: 50
+  noise_std: 0.0
+  seed: 1
+excitation:
+  # The pendulum falls open-loop: collect on top of the physical-model EIC.
+  mode: closed_loop
+  stabilizer: configs/furuta_eic_physical.yaml
+  duration_s: 40
+  settle_s: 0.0             # keep the start: the ramp-in transient is data the test visits
+  # Collection reference: the tracking reference x 1.25 (|theta1| <= 1 rad), so the
+  # data cover the region the 30 s run visits, with margin.
+  reference_scale: 1.25
+  # Sum-of-sines voltage added to the stabilizer's u [V]: it must dominate the
+  # feedback part of u, or the closed-loop correlation between u and the
+  # (noisy) qdd estimate biases the learned inertia (measured: 0.6 V peaks gave
+  # an H_a^e slope in qdd1 twice the true one and an unstable GP-EIC).
+  input:
+    - terms: [{amplitude: 1.5, omega: 2.3}, {amplitude: 1.2, omega: 5.9, phase: 0.7}, {amplitude: 1.0, omega: 11.3, phase: 2.1}, {amplitude: 0.8, omega: 19.7, phase: 4.0}]
+  savgol_window_s: 0.1      # 41 samples at 400 Hz, cubic (configs/README.md)
+  savgol_order: 3
+  max_points: 2000          # N: rows given to the GP fit (uniform in time)
+  sparse: vfe               # Titsias VFE: M inducing points from the data, all N rows in the fit
+  num_basis: 200            # M per channel (the loop's budget: <= 400)
+  restarts: 2
+  max_iterations: 200
+  normalize: true
+  qdd_inputs: auto          # every channel on qdd_a (qdd_u zero weight), see configs/README.md

@@ -1,0 +1,153 @@
+// The BEM estimate, eq. (20):
+//   qhat_u^e = argmin_{q_u} || Gamma(q_u; v^ext) ||,
+//   Gamma = Dbar_uu qdd_u + Dbar_ua v^ext + H_u^gp  at qd_u = qdd_u = 0,  eq. (4)
+// solved with Ceres' TinySolver (Levenberg-Marquardt) through
+// TinySolverAutoDiffFunction: fixed sizes (m = 1 or 2), no heap allocation,
+// autodiff through the model's Jet overloads and the GP mean.
+//
+// Budget: at most `max_iterations` LM iterations and `time_budget_s` of wall
+// time. TinySolver has no clock, so the residual functor checks a deadline
+// and, once it has passed, returns a huge residual: every further step is
+// rejected at the cost of one cheap call, and Solve returns. A solve that
+// times out, hits the iteration cap, is not finite or leaves |q_u| <= limit
+// is a failure: the last estimate is kept and counted.
+#pragma once
+
+#include <ceres/tiny_solver.h>
+#include <ceres/tiny_solver_autodiff_function.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "peic/control/robot_model.hpp"
+
+namespace peic::control {
+
+struct BemOptions {
+  int max_iterations = 20;
+  double time_budget_s = 5e-4;   ///< 0: no time limit
+  double limit = 1.0;            ///< |q_u^e| above this [rad] counts as a failure
+  double gradient_tolerance = 1e-14;
+  double parameter_tolerance = 1e-12;
+};
+
+struct BemStatus {
+  bool ok = false;
+  bool timed_out = false;
+  int iterations = 0;
+  double residual_norm = 0.0;  ///< ||Gamma|| at the returned estimate
+};
+
+namespace detail {
+
+using Clock = std::chrono::steady_clock;
+
+template <int M>
+struct BemCost {
+  const RobotModel* model = nullptr;
+  const VecNd* q = nullptr;   // current q (q_a used; q_u replaced by the unknown)
+  const VecNd* qd = nullptr;  // current qd (qd_u replaced by 0)
+  const VecNd* v = nullptr;   // v^ext (n entries)
+  Clock::time_point deadline{};
+  bool use_deadline = false;
+  mutable bool timed_out = false;
+
+  template <class T>
+  bool operator()(const T* qu, T* res) const {
+    if (use_deadline && (timed_out || Clock::now() > deadline)) {
+      timed_out = true;
+      for (int i = 0; i < M; ++i) res[i] = T(1e30);
+      return true;
+    }
+    const int n = model->n(), N = n + M;
+    VecN<T> qq(N), qqd(N), qqdd(N);
+    for (int i = 0; i < n; ++i) {
+      qq[i] = T((*q)[i]);
+      qqd[i] = T((*qd)[i]);
+      qqdd[i] = T((*v)[i]);
+    }
+    for (int i = 0; i < M; ++i) {
+      qq[n + i] = qu[i];
+      qqd[n + i] = T(0.0);
+      qqdd[n + i] = T(0.0);
+    }
+    MatN<T> D(N, N);
+    VecN<T> H(N);
+    model->model().mass(qq, D);
+    model->model().bias(qq, qqd, H);
+    T x[3 * kMaxDof];
+    if (model->has_residual())
+      for (int i = 0; i < N; ++i) {
+        x[i] = qq[i];
+        x[N + i] = qqd[i];
+        x[2 * N + i] = qqdd[i];
+      }
+    for (int i = 0; i < M; ++i) {
+      T r = H[n + i];
+      for (int j = 0; j < n; ++j) r += D(n + i, j) * T((*v)[j]);  // Dbar_ua v^ext
+      if (model->has_residual()) r += model->residual()->mean_channel(n + i, x);  // mu_u
+      res[i] = r;
+    }
+    return true;
+  }
+};
+
+template <int M>
+BemStatus solve_bem_fixed(const RobotModel& model, const BemOptions& opt, const VecNd& q, const VecNd& qd,
+                          const VecNd& v, VecNd& qe) noexcept {
+  using Cost = BemCost<M>;
+  using AutoDiff = ceres::TinySolverAutoDiffFunction<Cost, M, M>;
+  Cost cost;
+  cost.model = &model;
+  cost.q = &q;
+  cost.qd = &qd;
+  cost.v = &v;
+  cost.use_deadline = opt.time_budget_s > 0.0;
+  if (cost.use_deadline)
+    cost.deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(opt.time_budget_s));
+  AutoDiff f(cost);
+  ceres::TinySolver<AutoDiff> solver;
+  solver.options.max_num_iterations = opt.max_iterations;
+  solver.options.gradient_tolerance = opt.gradient_tolerance;
+  solver.options.parameter_tolerance = opt.parameter_tolerance;
+  solver.options.function_tolerance = 0.0;   // TinySolver's test is absolute: stop on the tests above
+  solver.options.cost_threshold = 1e-28;
+  Eigen::Matrix<double, M, 1> x;
+  for (int i = 0; i < M; ++i) x[i] = qe[i];  // warm start
+  const auto& summary = solver.Solve(f, &x);
+
+  BemStatus st;
+  st.iterations = summary.iterations;
+  st.timed_out = cost.timed_out;
+  bool ok = !st.timed_out && summary.status != decltype(solver)::HIT_MAX_ITERATIONS && x.allFinite() &&
+            x.cwiseAbs().maxCoeff() <= opt.limit;
+  if (ok) {
+    double r[M];
+    cost(x.data(), r);
+    double s = 0.0;
+    for (int i = 0; i < M; ++i) s += r[i] * r[i];
+    st.residual_norm = std::sqrt(s);
+    ok = std::isfinite(st.residual_norm);
+  }
+  st.ok = ok;
+  if (ok)
+    for (int i = 0; i < M; ++i) qe[i] = x[i];
+  return st;
+}
+
+}  // namespace detail
+
+/// Solve eq. (20) for the model's m = 1 or 2 unactuated coordinates. `qe`
+/// holds the warm start on entry and the estimate on success (unchanged on
+/// failure). Allocation-free, never throws.
+inline BemStatus solve_bem(const RobotModel& model, const BemOptions& opt, const VecNd& q, const VecNd& qd,
+                           const VecNd& v_ext, VecNd& qe) noexcept {
+  switch (model.m()) {
+    case 1: return detail::solve_bem_fixed<1>(model, opt, q, qd, v_ext, qe);
+    case 2: return detail::solve_bem_fixed<2>(model, opt, q, qd, v_ext, qe);
+    default: return BemStatus{};  // rejected at controller setup
+  }
+}
+
+}  // namespace peic::control

@@ -1,0 +1,57 @@
+// The model a controller uses, S^gp of eq. (16):
+//   Dbar qdd + H^gp = B u,   H^gp = Hbar + mu(x),   x = (q, qd, qdd)
+// with Dbar, Hbar from a DynamicsModel and mu, Sigma from an optional
+// ResidualModel. Without a residual model this is the plain model (the
+// physical model for the "model-based" EIC, or a nominal model with zero GP
+// error).
+#pragma once
+
+#include <stdexcept>
+
+#include "peic/control/residual_model.hpp"
+
+namespace peic::control {
+
+class RobotModel {
+ public:
+  /// `model` (and `residual`, may be null) must outlive this object.
+  explicit RobotModel(const DynamicsModel& model, ResidualModel* residual = nullptr)
+      : model_(&model), residual_(residual) {
+    if (model.dof() > kMaxDof || model.num_actuated() <= 0 || model.num_unactuated() <= 0)
+      throw std::invalid_argument("RobotModel: model '" + model.name() + "' needs 0 < n, 0 < m, n + m <= kMaxDof");
+    if (residual && residual->dof() != model.dof())
+      throw std::invalid_argument("RobotModel: residual model dof does not match model '" + model.name() + "'");
+  }
+
+  const DynamicsModel& model() const { return *model_; }
+  ResidualModel* residual() const { return residual_; }
+  bool has_residual() const { return residual_ != nullptr; }
+  int dof() const { return model_->dof(); }
+  int n() const { return model_->num_actuated(); }
+  int m() const { return model_->num_unactuated(); }
+
+  /// Dbar(q), H^gp(q, qd, qdd) and the variances Sigma (all channels; zero
+  /// without a residual model). `x` is scratch of 3 dof entries.
+  void evaluate(const VecNd& q, const VecNd& qd, const VecNd& qdd, MatNd& D, VecNd& H, VecNd& var,
+                double* x) const noexcept {
+    const int N = dof();
+    model_->mass(q, D);
+    model_->bias(q, qd, H);
+    var.setZero(N);
+    if (!residual_) return;
+    for (int i = 0; i < N; ++i) {
+      x[i] = q[i];
+      x[N + i] = qd[i];
+      x[2 * N + i] = qdd[i];
+    }
+    VecNd mean(N);
+    residual_->predict(x, mean, var);
+    H += mean;
+  }
+
+ private:
+  const DynamicsModel* model_;
+  ResidualModel* residual_;
+};
+
+}  // namespace peic::control

@@ -1,0 +1,127 @@
+// The in-process closed loop (issue "Control", item 7): a MuJoCo plant
+// stepped in lockstep with a controller at the control rate, physics at the
+// MJCF timestep (rate/timestep substeps), zero-order hold on the input, the
+// sensor model in between. The controller sees only SensorModel output; the
+// log also keeps the true state, for evaluation only.
+//
+// Lives outside sim/ (which never includes control/) and outside the core
+// (which never includes MuJoCo): target peic_experiment_lib.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "peic/control/config.hpp"
+#include "peic/control/controller.hpp"
+#include "peic/dynamics/physical_model.hpp"
+#include "peic/gp/gp_model.hpp"
+#include "peic/sim/plant.hpp"
+#include "peic/sim/sensors.hpp"
+
+namespace peic::experiment {
+
+/// Joint names (model order, actuated first), drives and model coordinates of a robot.
+/// Model coordinates q (what every controller, model, GP and log uses) and joint
+/// coordinates theta (URDF/MJCF joints, encoders, LCM states): theta = J q,
+/// see peic/dynamics/coordinate_map.hpp. Inputs are joint torques/voltages on
+/// the actuated joints in both (J^T B = B).
+struct RobotDescription {
+  std::string robot;
+  std::vector<std::string> joints;
+  int num_actuated = 0;
+  std::vector<DriveParameters> drives;  ///< for the physical model (empty: torque input)
+  Eigen::MatrixXd joint_from_model;     ///< J, N x N (furuta: I; leg: theta3 absolute, top joint = q3 - q2)
+  Eigen::MatrixXd model_from_joint;     ///< J^-1
+
+  /// q = J^-1 theta; the same for velocities (J is constant).
+  Eigen::VectorXd to_model(const Eigen::VectorXd& joint) const { return model_from_joint * joint; }
+  /// theta = J q.
+  Eigen::VectorXd to_joint(const Eigen::VectorXd& model) const { return joint_from_model * model; }
+  /// Allocation-free q = J^-1 theta for the real-time path (sizes N).
+  void to_model(const VecNd& joint, VecNd& model) const noexcept {
+    const int N = static_cast<int>(model_from_joint.rows());
+    model.resize(N);
+    for (int i = 0; i < N; ++i) {
+      double s = 0.0;
+      for (int j = 0; j < N; ++j) s += model_from_joint(i, j) * joint[j];
+      model[i] = s;
+    }
+  }
+};
+/// "furuta": arm, pendulum, SRV02 catalog voltage drive, J = I;
+/// "leg": yaw, hip, top, torque, q3 = hip + top (absolute top-link angle).
+RobotDescription robot_description(const std::string& robot);
+
+/// The paper's nominal model by name: "furuta_n1", "furuta_n2", "leg_nominal".
+std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name);
+
+/// Everything a controller needs, owned together (models outlive the controller).
+struct ControllerStack {
+  std::unique_ptr<DynamicsModel> model;             ///< physical or nominal
+  std::unique_ptr<gp::GpModel> gp;                  ///< model: gp
+  std::unique_ptr<control::ResidualModel> residual; ///< model: gp
+  std::unique_ptr<control::BalanceController> controller;
+};
+/// Builds the controller of an experiment; paths are relative to repo_root.
+ControllerStack make_controller(const ExperimentConfig& cfg, const std::string& repo_root);
+/// Builds the plant and sensor model of an experiment.
+sim::MujocoPlant make_plant(const ExperimentConfig& cfg, const std::string& repo_root);
+sim::SensorOptions sensor_options(const ExperimentConfig& cfg);
+
+struct RunOptions {
+  double duration_s = 30.0;
+  double rate_hz = 400.0;
+  double balance_loss_limit = 0.3;          ///< |q_u| (model coordinates) beyond this ends the run (fell)
+  Eigen::VectorXd q0;                       ///< initial angles, model coordinates (empty: zeros)
+  Eigen::MatrixXd joint_from_model;         ///< J of theta = J q (empty: identity), from RobotDescription
+  std::vector<control::SumOfSines> excitation;  ///< optional input added to the controller's u (learning)
+  bool stop_on_failure = true;
+};
+
+/// The run options of an experiment: duration, rate, balance limit, initial_q, J.
+RunOptions run_options(const ExperimentConfig& cfg);
+
+/// One run, sampled at the control rate (row k = time k / rate). Every state
+/// column is in MODEL coordinates q = J^-1 theta (q_meas = J^-1 of the
+/// quantized, filtered joint encoders: what the controller saw).
+struct RunLog {
+  int n = 0, m = 0;
+  Eigen::VectorXd t;
+  Eigen::MatrixXd q_true, qd_true, qdd_true;  ///< evaluation only, never given to the controller
+  Eigen::MatrixXd q_meas, qd_meas;            ///< what the controller saw
+  Eigen::MatrixXd qa_ref;                     ///< q_a^d
+  Eigen::MatrixXd qe;                         ///< BEM estimate qhat_u^e
+  Eigen::MatrixXd u;                          ///< applied input
+  Eigen::MatrixXd var;                        ///< GP variances (all channels)
+  Eigen::VectorXi bem_ok, saturated;
+  int steps = 0;          ///< rows filled
+  bool failed = false;    ///< lost balance or left the joint range
+  double fail_time = -1;
+  std::string fail_reason;
+  long bem_failures = 0, bem_timeouts = 0, saturations = 0;
+};
+
+/// Runs the loop; the plant is reset to q0 at rest. The sensor model works on
+/// the joints (quantization of joint angles), the controller gets q = J^-1
+/// theta_meas, qd = J^-1 thetad_meas; u goes unchanged to the actuated joints.
+/// The balance check is on |q_u|, the joint-range check on the joints.
+RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
+                       const RunOptions& opt);
+
+/// Mean and standard deviation of |e| per coordinate from t_from on:
+/// e_a = q_a - q_a^d (true angles), e_u = q_u - qhat_u^e (true angle vs the
+/// controller's BEM), as in the paper's Table I.
+struct ErrorStats {
+  Eigen::VectorXd mean_abs_ea, std_abs_ea, max_abs_ea;
+  Eigen::VectorXd mean_abs_eu, std_abs_eu, max_abs_eu;
+  double max_abs_qu = 0.0;
+};
+ErrorStats error_stats(const RunLog& log, double t_from = 0.0);
+
+/// Writes the log as CSV (header line, one row per step).
+void write_csv(const RunLog& log, const std::string& path);
+
+}  // namespace peic::experiment

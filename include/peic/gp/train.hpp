@@ -1,0 +1,56 @@
+// Training: hyperparameters (W, sigma_f, vartheta^2) of each channel by
+// maximizing the log marginal likelihood of Section III-A (or the VFE bound),
+// analytic gradients, Ceres GradientProblem + L-BFGS in log space, restarts.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "peic/gp/gp_model.hpp"
+
+namespace peic::gp {
+
+struct FitOptions {
+  SparseMethod sparse = SparseMethod::kNone;
+  int num_basis = 256;            ///< M for sod / vfe
+  int restarts = 3;               ///< optimizer starts per channel (first one heuristic, others random)
+  bool optimize = true;           ///< false: use initial_hyper as given (it must then be set)
+  /// Per channel, raw units; empty: heuristic start. With optimize, the first start.
+  std::vector<ChannelHyper> initial_hyper;
+  bool normalize_inputs = false;  ///< optimize in x / std(x) units (reported back in raw units)
+  bool normalize_targets = false; ///< prior mean = mean(y), optimize in y / std(y) units
+  std::uint64_t seed = 1;
+  int max_iterations = 300;       ///< L-BFGS iterations per start
+  /// sod / vfe: hyperparameters are first trained as an exact GP on a random subset of this size
+  int hyperopt_subset = 512;
+  int vfe_max_iterations = 60;    ///< L-BFGS iterations on the full VFE bound
+  std::vector<std::string> input_names;   ///< default x0, x1, ...
+  std::vector<std::string> output_names;  ///< default y0, y1, ...
+  std::function<void(const std::string&)> log;  ///< progress messages (optional)
+};
+
+/// Fit one model to rows X (N x nx) and targets Y (N x ny), each column of Y a channel.
+/// Throws peic::Error on bad sizes or non-finite data.
+GpModel fit(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const FitOptions& options);
+
+/// p = [log l_1 .. log l_nx, log sf2, log vartheta^2]
+Eigen::VectorXd pack_log_params(const ChannelHyper& h);
+ChannelHyper unpack_log_params(const Eigen::VectorXd& p);
+
+/// Maximize the exact LML over p from each start (L-BFGS); returns the best hyper, its LML in *lml.
+ChannelHyper optimize_exact_hyper(const Eigen::MatrixXd& X, const Eigen::VectorXd& y,
+                                  const std::vector<ChannelHyper>& starts, int max_iterations, double* lml);
+/// Maximize the VFE bound over p with Z fixed, from one start.
+ChannelHyper optimize_vfe_hyper(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, const Eigen::MatrixXd& Z,
+                                const ChannelHyper& start, int max_iterations, double* bound);
+
+/// Heuristic start (l_i = std of column i, sf2 = mean y^2, vartheta^2 = sf2 / 100) and
+/// restarts-1 random perturbations of it (deterministic in seed).
+std::vector<ChannelHyper> start_points(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, int restarts,
+                                       std::uint64_t seed);
+
+}  // namespace peic::gp

@@ -1,0 +1,53 @@
+// The MuJoCo plant: an MJCF model stepped at its own timestep, with the input
+// held constant between control updates (zero-order hold). Coordinates are
+// in the controller's order (actuated first), given by joint names; inputs
+// are the actuators of the actuated joints, in the same order.
+// The true state (q, qd, qdd) is for the sensors and for evaluation only; a
+// controller must receive only SensorModel outputs.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+#include "peic/sim/mjcf_model.hpp"
+
+namespace peic::sim {
+
+class MujocoPlant {
+ public:
+  /// joints: model-order joint names (actuated first, n of them have an
+  /// actuator). Throws peic::FileError / peic::Error on a bad file or name.
+  MujocoPlant(const std::string& mjcf_path, const std::vector<std::string>& joints, int num_actuated);
+
+  int dof() const { return static_cast<int>(qpos_adr_.size()); }
+  int num_inputs() const { return static_cast<int>(actuator_.size()); }
+  double timestep() const { return model_->opt.timestep; }
+  double time() const { return data_->time; }
+  /// Actuator control range of input i (MuJoCo clamps ctrl to it).
+  double input_limit(int i) const;
+
+  /// The MJCF range of coordinate i; false if the joint is not limited.
+  bool joint_range(int i, double& lo, double& hi) const;
+
+  /// Rest at q0 (model order), time 0, zero input.
+  void reset(const Eigen::VectorXd& q0);
+  /// Hold u (model units) until the next call.
+  void set_input(const Eigen::VectorXd& u);
+  /// Advance `substeps` physics steps (mj_step, the MJCF integrator).
+  void step(int substeps);
+
+  Eigen::VectorXd q() const;    ///< true angles (evaluation / sensors only)
+  Eigen::VectorXd qd() const;   ///< true velocities (evaluation only)
+  Eigen::VectorXd qdd() const;  ///< true accelerations of the last step (evaluation only)
+
+  const mjModel& mj_model() const { return *model_; }
+
+ private:
+  MjModelPtr model_;
+  MjDataPtr data_;
+  std::vector<int> joint_id_, qpos_adr_, dof_adr_, actuator_;
+};
+
+}  // namespace peic::sim

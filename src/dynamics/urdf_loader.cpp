@@ -1,0 +1,240 @@
+#include "peic/dynamics/urdf_loader.hpp"
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <fstream>
+#include <sstream>
+
+namespace peic {
+namespace {
+
+// Collects urdfdom's console_bridge messages so they go into the exception text.
+class CapturingOutput : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!messages_.empty()) messages_ += "; ";
+      messages_ += text;
+    }
+  }
+  const std::string& messages() const { return messages_; }
+
+ private:
+  std::string messages_;
+};
+
+class ScopedCapture {
+ public:
+  ScopedCapture() { console_bridge::useOutputHandler(&out_); }
+  ~ScopedCapture() { console_bridge::restorePreviousOutputHandler(); }
+  const std::string& messages() const { return out_.messages(); }
+
+ private:
+  CapturingOutput out_;
+};
+
+struct Transform {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Transform then(const Transform& child) const { return {R * child.R, R * child.p + p}; }
+};
+
+Transform to_transform(const urdf::Pose& pose) {
+  Transform t;
+  const urdf::Rotation& r = pose.rotation;
+  t.R = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+  t.p = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return t;
+}
+
+std::string joint_type_name(int type) {
+  switch (type) {
+    case urdf::Joint::REVOLUTE: return "revolute";
+    case urdf::Joint::CONTINUOUS: return "continuous";
+    case urdf::Joint::PRISMATIC: return "prismatic";
+    case urdf::Joint::FLOATING: return "floating";
+    case urdf::Joint::PLANAR: return "planar";
+    case urdf::Joint::FIXED: return "fixed";
+    default: return "unknown";
+  }
+}
+
+// Mass properties in some body frame.
+struct MassProps {
+  double mass = 0.0;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about com
+
+  void merge(const MassProps& o) {
+    const double M = mass + o.mass;
+    if (M <= 0.0) return;
+    const Eigen::Vector3d c = (mass * com + o.mass * o.com) / M;
+    auto shifted = [&c](const MassProps& p) {
+      const Eigen::Vector3d d = p.com - c;
+      return Eigen::Matrix3d(p.inertia + p.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose()));
+    };
+    inertia = shifted(*this) + shifted(o);
+    com = c;
+    mass = M;
+  }
+};
+
+class ChainBuilder {
+ public:
+  ChainBuilder(const urdf::ModelInterface& model, const std::string& source) : model_(model), source_(source) {}
+
+  RigidBodyChain build() {
+    RigidBodyChain chain;
+    chain.set_source(source_);
+    chain.set_robot_name(model_.getName());
+    urdf::LinkConstSharedPtr link = model_.getRoot();
+    if (!link) fail("no root link");
+    // The root link is static: fixed descendants are merged into it and ignored.
+    MassProps ignored;
+    urdf::JointConstSharedPtr next = collect(link, Transform{}, ignored, /*moving=*/false);
+    Transform placement_prefix = next_prefix_;
+    while (next) {
+      check_joint_type(*next);
+      RigidBody body;
+      body.joint_name = next->name;
+      body.link_name = next->child_link_name;
+      const Transform place = placement_prefix.then(to_transform(next->parent_to_joint_origin_transform));
+      body.placement_rotation = place.R;
+      body.placement_translation = place.p;
+      const Eigen::Vector3d axis(next->axis.x, next->axis.y, next->axis.z);
+      if (axis.norm() < 1e-9) fail("joint '" + next->name + "' has a zero axis");
+      body.axis = axis.normalized();
+      if (next->dynamics) {
+        body.damping = next->dynamics->damping;
+        body.friction = next->dynamics->friction;
+      }
+      if (next->type == urdf::Joint::REVOLUTE && next->limits) {
+        body.lower = next->limits->lower;
+        body.upper = next->limits->upper;
+      }
+      urdf::LinkConstSharedPtr child = model_.getLink(next->child_link_name);
+      if (!child) fail("joint '" + next->name + "' has no child link '" + next->child_link_name + "'");
+      MassProps props;
+      urdf::JointConstSharedPtr after = collect(child, Transform{}, props, /*moving=*/true);
+      if (props.mass <= 0.0) {
+        fail("the body moved by joint '" + next->name + "' has no mass (link '" + child->name + "')");
+      }
+      body.mass = props.mass;
+      body.com = props.com;
+      body.inertia_com = props.inertia;
+      chain.add_body(body);
+      placement_prefix = next_prefix_;
+      next = after;
+    }
+    if (chain.dof() == 0) fail("no movable (revolute/continuous) joint below the root link '" + link->name + "'");
+    return chain;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const { throw FileError(source_, what); }
+
+  void check_joint_type(const urdf::Joint& j) const {
+    if (j.type == urdf::Joint::REVOLUTE || j.type == urdf::Joint::CONTINUOUS) return;
+    fail("joint '" + j.name + "' has type '" + joint_type_name(j.type) +
+         "': not supported (peic models revolute and continuous joints only)");
+  }
+
+  MassProps link_props(const urdf::Link& link) const {
+    MassProps p;
+    if (!link.inertial) fail("link '" + link.name + "' moves but has no <inertial>");
+    const urdf::Inertial& in = *link.inertial;
+    if (!(in.mass > 0.0)) {
+      fail("link '" + link.name + "' has mass " + std::to_string(in.mass) + ": the mass must be positive");
+    }
+    Eigen::Matrix3d I;
+    I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(I);
+    const Eigen::Vector3d ev = eig.eigenvalues();
+    if (!(ev.minCoeff() > 0.0)) {
+      fail("link '" + link.name + "' has an inertia tensor that is not positive definite (smallest eigenvalue " +
+           std::to_string(ev.minCoeff()) + ")");
+    }
+    if (ev(0) + ev(1) < ev(2) * (1.0 - 1e-9)) {
+      fail("link '" + link.name + "' has principal inertias violating the triangle inequality: not a rigid body");
+    }
+    const Transform t = to_transform(in.origin);
+    p.mass = in.mass;
+    p.com = t.p;
+    p.inertia = t.R * I * t.R.transpose();
+    return p;
+  }
+
+  // Merges link and its fixed-joint descendants (expressed in link's frame via
+  // to_body) into props; returns the single movable child joint (or null) and
+  // stores the fixed transform from the body frame to that joint's parent link
+  // in next_prefix_.
+  urdf::JointConstSharedPtr collect(const urdf::LinkConstSharedPtr& link, const Transform& to_body,
+                                    MassProps& props, bool moving) {
+    if (moving) {
+      MassProps p = link_props(*link);
+      p.com = to_body.R * p.com + to_body.p;
+      p.inertia = to_body.R * p.inertia * to_body.R.transpose();
+      props.merge(p);
+    }
+    urdf::JointConstSharedPtr movable;
+    Transform movable_prefix;
+    for (const urdf::JointSharedPtr& j : link->child_joints) {
+      if (j->type == urdf::Joint::FIXED) {
+        urdf::LinkConstSharedPtr child = model_.getLink(j->child_link_name);
+        if (!child) fail("joint '" + j->name + "' has no child link '" + j->child_link_name + "'");
+        const Transform child_to_body = to_body.then(to_transform(j->parent_to_joint_origin_transform));
+        urdf::JointConstSharedPtr sub = collect(child, child_to_body, props, moving);
+        if (sub) {
+          if (movable) non_serial(link->name, movable->name, sub->name);
+          movable = sub;
+          movable_prefix = next_prefix_;
+        }
+      } else {
+        if (movable) non_serial(link->name, movable->name, j->name);
+        movable = j;
+        movable_prefix = to_body;
+      }
+    }
+    next_prefix_ = movable_prefix;
+    return movable;
+  }
+
+  [[noreturn]] void non_serial(const std::string& link, const std::string& a, const std::string& b) const {
+    fail("not a serial chain: the body containing link '" + link + "' has two movable child joints, '" + a +
+         "' and '" + b + "' (peic supports serial chains only)");
+  }
+
+  const urdf::ModelInterface& model_;
+  std::string source_;
+  Transform next_prefix_;
+};
+
+}  // namespace
+
+RigidBodyChain parse_urdf_chain(const std::string& urdf_xml, const std::string& source_name) {
+  urdf::ModelInterfaceSharedPtr model;
+  std::string messages;
+  {
+    ScopedCapture capture;
+    model = urdf::parseURDF(urdf_xml);
+    messages = capture.messages();
+  }
+  if (!model) {
+    throw FileError(source_name, "malformed URDF (not valid XML or not a valid <robot>)" +
+                                     (messages.empty() ? std::string() : ": " + messages));
+  }
+  return ChainBuilder(*model, source_name).build();
+}
+
+RigidBodyChain load_urdf_chain(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "cannot open the URDF file (missing or unreadable)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_urdf_chain(text.str(), path);
+}
+
+}  // namespace peic

@@ -1,0 +1,261 @@
+#include "peic/experiment/closed_loop.hpp"
+
+#include <cmath>
+#include <fstream>
+
+#include "peic/control/gp_residual.hpp"
+#include "peic/core/error.hpp"
+#include "peic/dynamics/coordinate_map.hpp"
+#include "peic/dynamics/nominal_models.hpp"
+#include "peic/dynamics/physical_model.hpp"
+#include "peic/gp/model_file.hpp"
+
+namespace peic::experiment {
+
+RobotDescription robot_description(const std::string& robot) {
+  RobotDescription d;
+  d.robot = robot;
+  if (robot == "furuta") {
+    d.joints = {"arm", "pendulum"};
+    d.num_actuated = 1;
+    d.drives = {furuta_catalog_drive()};
+    d.joint_from_model = Eigen::MatrixXd::Identity(2, 2);
+  } else if (robot == "leg") {
+    d.joints = {"yaw", "hip", "top"};
+    d.num_actuated = 2;
+    // q3 = absolute top-link angle from the vertical = hip + top joint, the
+    // coordinate of the paper's leg model (D23 ~ cos(theta2 - theta3)): top joint = q3 - q2.
+    d.joint_from_model.resize(3, 3);
+    d.joint_from_model << 1, 0, 0, 0, 1, 0, 0, -1, 1;
+  } else {
+    throw Error("unknown robot '" + robot + "' (expected furuta or leg)");
+  }
+  check_joint_from_model(d.joint_from_model, int(d.joints.size()), d.num_actuated, "robot " + robot);
+  d.model_from_joint = inverse_map(d.joint_from_model);
+  return d;
+}
+
+std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name) {
+  if (name == "furuta_n1") return std::make_unique<NominalFurutaN1>();
+  if (name == "furuta_n2") return std::make_unique<NominalFurutaN2>();
+  if (name == "leg_nominal") return std::make_unique<NominalLeg>();
+  throw Error("unknown nominal model '" + name + "' (expected furuta_n1, furuta_n2 or leg_nominal)");
+}
+
+ControllerStack make_controller(const ExperimentConfig& cfg, const std::string& repo_root) {
+  const RobotDescription rd = robot_description(cfg.robot);
+  ControllerStack s;
+  if (cfg.model == ControllerModelKind::kPhysical) {
+    const std::vector<std::string> act(rd.joints.begin(), rd.joints.begin() + rd.num_actuated);
+    const std::vector<std::string> unact(rd.joints.begin() + rd.num_actuated, rd.joints.end());
+    s.model = make_physical_model(ExperimentConfig::resolve(repo_root, cfg.urdf), act, unact, rd.drives, "",
+                                  rd.joint_from_model);
+  } else {
+    s.model = make_nominal_model(cfg.nominal);
+  }
+  if (s.model->dof() != int(rd.joints.size()) || s.model->num_actuated() != rd.num_actuated)
+    throw FileError(cfg.path, "controller.nominal: model '" + s.model->name() + "' does not fit robot " + cfg.robot);
+  if (cfg.model == ControllerModelKind::kGp) {
+    s.gp = std::make_unique<gp::GpModel>(gp::load_model(ExperimentConfig::resolve(repo_root, cfg.gp_model)));
+    try {
+      s.residual = std::make_unique<control::GpResidual>(*s.gp, s.model->dof());
+    } catch (const std::invalid_argument& e) {
+      throw FileError(ExperimentConfig::resolve(repo_root, cfg.gp_model), e.what());
+    }
+  }
+  const control::RobotModel rm(*s.model, s.residual.get());
+  try {
+    if (cfg.law == control::ControlLaw::kEic)
+      s.controller = std::make_unique<control::EicController>(rm, cfg.controller_config());
+    else
+      s.controller = std::make_unique<control::PeicController>(rm, cfg.controller_config());
+  } catch (const std::invalid_argument& e) {
+    throw FileError(cfg.path, e.what());
+  }
+  return s;
+}
+
+sim::MujocoPlant make_plant(const ExperimentConfig& cfg, const std::string& repo_root) {
+  const RobotDescription rd = robot_description(cfg.robot);
+  return sim::MujocoPlant(ExperimentConfig::resolve(repo_root, cfg.mjcf), rd.joints, rd.num_actuated);
+}
+
+sim::SensorOptions sensor_options(const ExperimentConfig& cfg) {
+  sim::SensorOptions o;
+  o.counts_per_rev = cfg.sensors.counts_per_rev;
+  o.velocity_cutoff_hz = cfg.sensors.velocity_cutoff_hz;
+  o.noise_std = cfg.sensors.noise_std;
+  o.seed = cfg.sensors.seed;
+  o.dt = 1.0 / cfg.rate_hz;
+  return o;
+}
+
+RunOptions run_options(const ExperimentConfig& cfg) {
+  RunOptions opt;
+  opt.duration_s = cfg.duration_s;
+  opt.rate_hz = cfg.rate_hz;
+  opt.balance_loss_limit = cfg.balance_loss_limit;
+  if (!cfg.initial_q.empty()) opt.q0 = Eigen::Map<const Eigen::VectorXd>(cfg.initial_q.data(), cfg.initial_q.size());
+  opt.joint_from_model = robot_description(cfg.robot).joint_from_model;
+  return opt;
+}
+
+RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
+                       const RunOptions& opt) {
+  const int N = plant.dof(), n = plant.num_inputs(), m = N - n;
+  check_joint_from_model(opt.joint_from_model, N, n, "run_closed_loop");
+  // theta = J q: the plant and the sensors live on the joints, the rest on q
+  const bool mapped = !is_identity_map(opt.joint_from_model);
+  const Eigen::MatrixXd Jinv = mapped ? inverse_map(opt.joint_from_model) : Eigen::MatrixXd();
+  auto to_model = [&](const Eigen::VectorXd& th) -> Eigen::VectorXd { return mapped ? Eigen::VectorXd(Jinv * th) : th; };
+  const double T = 1.0 / opt.rate_hz;
+  const int substeps = static_cast<int>(std::lround(T / plant.timestep()));
+  if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
+    throw Error("run_closed_loop: the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
+                std::to_string(plant.timestep()) + " s");
+  if (sensors.size() != N) throw Error("run_closed_loop: sensor model size does not match the plant");
+  const int K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
+
+  RunLog log;
+  log.n = n;
+  log.m = m;
+  log.t.resize(K);
+  for (Eigen::MatrixXd* M : {&log.q_true, &log.qd_true, &log.qdd_true, &log.q_meas, &log.qd_meas, &log.var})
+    M->setZero(K, N);
+  log.qa_ref.setZero(K, n);
+  log.u.setZero(K, n);
+  log.qe.setZero(K, m);
+  log.bem_ok.setZero(K);
+  log.saturated.setZero(K);
+
+  Eigen::VectorXd q0 = opt.q0.size() == N ? opt.q0 : Eigen::VectorXd::Zero(N);
+  plant.reset(mapped ? Eigen::VectorXd(opt.joint_from_model * q0) : q0);
+  sensors.reset(plant.q());
+  controller.reset();
+
+  Eigen::VectorXd thm, thdm, qm, qdm, u(n);
+  control::SensorReading reading;
+  control::Command cmd;
+  const VecNd& u_max = controller.config().u_max;
+  for (int k = 0; k < K; ++k) {
+    // Time stamps as the plant process sends them (integer microseconds,
+    // lcmt_robot_state.utime), so an LCM lockstep run is bit-identical.
+    const double t = static_cast<double>(k * std::llround(T * 1e6)) * 1e-6;
+    const Eigen::VectorXd th_true = plant.q();
+    const Eigen::VectorXd q_true = to_model(th_true);
+    sensors.sample(th_true, thm, thdm);  // encoders on the joints
+    qm = to_model(thm);
+    qdm = to_model(thdm);
+    reading.t = t;
+    reading.q = qm;
+    reading.qd = qdm;
+    controller.step(reading, t, cmd);
+    u = cmd.u;
+    if (!opt.excitation.empty()) {
+      for (int i = 0; i < n; ++i) {
+        double x, xd, xdd;
+        opt.excitation[i].eval(t, x, xd, xdd);
+        u[i] = std::clamp(u[i] + x, -u_max[i], u_max[i]);
+      }
+    }
+    // log the sample the controller saw and the input it produced
+    log.t[k] = t;
+    log.q_true.row(k) = q_true.transpose();
+    log.qd_true.row(k) = to_model(plant.qd()).transpose();
+    log.q_meas.row(k) = qm.transpose();
+    log.qd_meas.row(k) = qdm.transpose();
+    const control::ControllerData& d = controller.data();
+    log.qa_ref.row(k) = Eigen::VectorXd(d.qa_ref).transpose();
+    log.qe.row(k) = Eigen::VectorXd(d.qe).transpose();
+    log.var.row(k) = Eigen::VectorXd(d.var).transpose();
+    log.u.row(k) = u.transpose();
+    log.bem_ok[k] = cmd.bem_ok;
+    log.saturated[k] = cmd.saturated;
+    log.steps = k + 1;
+
+    plant.set_input(u);  // zero-order hold over the control period
+    plant.step(substeps);
+    log.qdd_true.row(k) = to_model(plant.qdd()).transpose();
+
+    // failure checks on the true state (evaluation): balance on q_u, range on the joints
+    const Eigen::VectorXd thn = plant.q(), qn = to_model(thn);
+    std::string why;
+    if (!qn.allFinite()) why = "non-finite state";
+    for (int i = n; i < N && why.empty(); ++i)
+      if (std::abs(qn[i]) > opt.balance_loss_limit) why = "lost balance: |q_u| > " + std::to_string(opt.balance_loss_limit);
+    for (int i = 0; i < N && why.empty(); ++i) {
+      double lo, hi;  // MJCF joint range, 1 mrad margin: the run left the joint range
+      if (plant.joint_range(i, lo, hi) && (thn[i] < lo + 1e-3 || thn[i] > hi - 1e-3))
+        why = "left the joint range: coordinate " + std::to_string(i);
+    }
+    if (!why.empty()) {
+      log.failed = true;
+      log.fail_time = (k + 1) * T;
+      log.fail_reason = why;
+      if (opt.stop_on_failure) break;
+    }
+  }
+  log.bem_failures = controller.data().bem_failures;
+  log.bem_timeouts = controller.data().bem_timeouts;
+  log.saturations = controller.data().saturations;
+  return log;
+}
+
+ErrorStats error_stats(const RunLog& log, double t_from) {
+  ErrorStats s;
+  const int n = log.n, m = log.m;
+  int k0 = 0;
+  while (k0 < log.steps && log.t[k0] < t_from) ++k0;
+  const int K = std::max(0, log.steps - k0);
+  auto stats = [&](const Eigen::MatrixXd& e, Eigen::VectorXd& mean, Eigen::VectorXd& sd, Eigen::VectorXd& mx) {
+    const int c = static_cast<int>(e.cols());
+    mean.setZero(c);
+    sd.setZero(c);
+    mx.setZero(c);
+    if (K == 0) return;
+    const Eigen::MatrixXd a = e.middleRows(k0, K).cwiseAbs();
+    mean = a.colwise().mean().transpose();
+    for (int j = 0; j < c; ++j) sd[j] = std::sqrt((a.col(j).array() - mean[j]).square().mean());
+    mx = a.colwise().maxCoeff().transpose();
+  };
+  const Eigen::MatrixXd ea = log.q_true.leftCols(n) - log.qa_ref;
+  const Eigen::MatrixXd eu = log.q_true.rightCols(m) - log.qe;
+  stats(ea, s.mean_abs_ea, s.std_abs_ea, s.max_abs_ea);
+  stats(eu, s.mean_abs_eu, s.std_abs_eu, s.max_abs_eu);
+  if (K > 0) s.max_abs_qu = log.q_true.middleRows(k0, K).rightCols(m).cwiseAbs().maxCoeff();
+  return s;
+}
+
+void write_csv(const RunLog& log, const std::string& path) {
+  std::ofstream f(path);
+  if (!f) throw FileError(path, "cannot write the run log");
+  const int N = log.n + log.m;
+  f << "t";
+  for (int i = 0; i < N; ++i) f << ",q" << i;
+  for (int i = 0; i < N; ++i) f << ",qd" << i;
+  for (int i = 0; i < N; ++i) f << ",q_meas" << i;
+  for (int i = 0; i < N; ++i) f << ",qd_meas" << i;
+  for (int i = 0; i < log.n; ++i) f << ",qa_ref" << i;
+  for (int i = 0; i < log.m; ++i) f << ",qe" << i;
+  for (int i = 0; i < log.n; ++i) f << ",u" << i;
+  for (int i = 0; i < N; ++i) f << ",var" << i;
+  f << ",bem_ok,saturated\n";
+  f.precision(9);
+  for (int k = 0; k < log.steps; ++k) {
+    f << log.t[k];
+    auto row = [&](const Eigen::MatrixXd& M) {
+      for (int j = 0; j < M.cols(); ++j) f << ',' << M(k, j);
+    };
+    row(log.q_true);
+    row(log.qd_true);
+    row(log.q_meas);
+    row(log.qd_meas);
+    row(log.qa_ref);
+    row(log.qe);
+    row(log.u);
+    row(log.var);
+    f << ',' << log.bem_ok[k] << ',' << log.saturated[k] << '\n';
+  }
+}
+
+}  // namespace peic::experiment

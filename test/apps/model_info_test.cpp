@@ -1,0 +1,102 @@
+// peic_model_info: exit codes and messages on good and bad input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+
+namespace {
+
+const std::string kBinary = std::string(PEIC_BINARY_DIR) + "/apps/peic_model_info";
+const std::string kModels = std::string(PEIC_SOURCE_DIR) + "/models/";
+
+struct Result {
+  int exit_code;
+  std::string out, err;
+};
+
+Result run(const std::string& args) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  const std::string out = (dir / "peic_model_info_test.out").string();
+  const std::string err = (dir / "peic_model_info_test.err").string();
+  const int status = std::system((kBinary + " " + args + " >" + out + " 2>" + err).c_str());
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
+
+int count_lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+TEST(ModelInfo, BinaryExists) { ASSERT_TRUE(std::filesystem::exists(kBinary)) << kBinary; }
+
+TEST(ModelInfo, Help) {
+  const Result r = run("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("usage: peic_model_info"), std::string::npos);
+}
+
+TEST(ModelInfo, FurutaCatalogJsonAndMjcfCheck) {
+  const Result r = run("--urdf " + kModels + "furuta/furuta.urdf --mjcf " + kModels +
+                       "furuta/furuta.xml --motor furuta-catalog --q 0,0 --qd 0,0");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  EXPECT_NE(r.out.find("\"robot\": \"furuta\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"matches_urdf\": true"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"D\": [[0.0777"), std::string::npos) << r.out;
+}
+
+TEST(ModelInfo, LegWithExplicitJoints) {
+  const Result r =
+      run("--urdf " + kModels + "leg/leg.urdf --mjcf " + kModels + "leg/leg.xml --actuated yaw,hip --unactuated top");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"unactuated\": [\"top\"]"), std::string::npos) << r.out;
+}
+
+TEST(ModelInfo, UsageErrorsExitWithTwoAndOneLine) {
+  for (const std::string& args : {std::string(""), std::string("--bogus 1"), std::string("--urdf"),
+                                 "--urdf " + kModels + "leg/leg.urdf --q 1,x",
+                                 "--urdf " + kModels + "leg/leg.urdf --q 1,2",
+                                 "--urdf " + kModels + "leg/leg.urdf --motor diesel",
+                                 "--urdf " + kModels + "leg/leg.urdf --actuated yaw,hip"}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << args << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("peic_model_info: ", 0), 0u) << r.err;
+  }
+}
+
+TEST(ModelInfo, FileAndModelErrorsExitWithOneAndNameTheFile) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "peic_model_info_test";
+  std::filesystem::create_directories(dir);
+  const std::string bad = (dir / "bad.urdf").string();
+  std::ofstream(bad) << "<robot name='x'><link";
+  const std::string leg = kModels + "leg/leg.urdf";
+  struct Case {
+    std::string args, file, problem;
+  };
+  const std::vector<Case> cases = {
+      {"--urdf /no/such/file.urdf", "/no/such/file.urdf", "cannot open"},
+      {"--urdf " + bad, bad, "malformed URDF"},
+      {"--urdf " + leg + " --actuated yaw,knee --unactuated top", leg, "joint 'knee' not found"},
+      {"--urdf " + leg + " --mjcf " + kModels + "furuta/furuta.xml", kModels + "furuta/furuta.xml", "does not match"},
+      {"--urdf " + leg + " --mjcf /no/plant.xml", "/no/plant.xml", "cannot open"},
+  };
+  for (const Case& c : cases) {
+    const Result r = run(c.args);
+    EXPECT_EQ(r.exit_code, 1) << c.args << ": " << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c.file), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.problem), std::string::npos) << r.err;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace

@@ -1,0 +1,242 @@
+#!/usr/bin/python3
+"""Plant and controller as two processes over LCM (ctest labels integration, timing).
+
+Run one case: processes_test.py --bin BUILD/apps --repo SRC Case.test_name
+"""
+
+import argparse
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ARGS = None
+
+
+def tool(name):
+    return os.path.join(ARGS.bin, name)
+
+
+def config(name):
+    return os.path.join(ARGS.repo, "configs", name)
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        r = csv.DictReader(f)
+        return list(r)
+
+
+def decode_log(path):
+    out = subprocess.run([tool("peic_lcm_log"), path], capture_output=True, text=True, check=True).stdout
+    rows = list(csv.reader(out.splitlines()))
+    return [dict(zip(rows[0], r[:7] + [",".join(r[7:])])) for r in rows[1:]]
+
+
+class Run:
+    """Controller and plant on an LCM URL of their own, with lcm-logger recording."""
+
+    def __init__(self, tmp, cfg, mode, duration, plant_args=(), controller_args=()):
+        sys.path.insert(0, os.path.join(ARGS.repo, "apps"))
+        self.tmp = tmp
+        import socket
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("", 0))
+        port = s.getsockname()[1]
+        s.close()
+        self.url = f"udpm://239.255.76.67:{port}?ttl=0"
+        self.files = {k: os.path.join(tmp, k) for k in
+                      ("ctl.csv", "ctl.json", "truth.csv", "plant.json", "log.lcm", "ctl.err", "plant.err")}
+        self.logger = subprocess.Popen(["lcm-logger", f"--lcm-url={self.url}", "-f", self.files["log.lcm"]],
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.ctl_err = open(self.files["ctl.err"], "w")
+        self.plant_err = open(self.files["plant.err"], "w")
+        self.ctl = subprocess.Popen([tool("peic_controller"), "--config", cfg, "--lcm-url", self.url,
+                                     "--trigger", "state" if mode == "lockstep" else "clock",
+                                     "--realtime", "preferred" if mode == "realtime" else "ignore",
+                                     "--log-csv", self.files["ctl.csv"], "--results", self.files["ctl.json"]]
+                                    + list(controller_args), stderr=self.ctl_err, stdout=self.ctl_err)
+        time.sleep(0.3)
+        self.plant = subprocess.Popen([tool("peic_plant"), "--config", cfg, "--lcm-url", self.url, f"--{mode}",
+                                       "--duration", str(duration), "--truth-csv", self.files["truth.csv"],
+                                       "--summary", self.files["plant.json"]] + list(plant_args),
+                                      stderr=self.plant_err, stdout=self.plant_err)
+
+    def finish(self, stop_controller=True):
+        plant_rc = self.plant.wait(timeout=120)
+        if stop_controller and self.ctl.poll() is None:
+            time.sleep(0.05)
+            self.ctl.send_signal(signal.SIGTERM)
+        ctl_rc = self.ctl.wait(timeout=30)
+        time.sleep(0.1)
+        self.logger.send_signal(signal.SIGINT)
+        self.logger.wait(timeout=10)
+        self.ctl_err.close()
+        self.plant_err.close()
+        return plant_rc, ctl_rc
+
+    def json(self, key):
+        with open(self.files[key]) as f:
+            return json.load(f)
+
+    def text(self, key):
+        with open(self.files[key]) as f:
+            return f.read()
+
+
+class Lockstep(unittest.TestCase):
+    def test_lockstep_matches_in_process_simulation(self):
+        """Same config, same seeds: the LCM run's errors equal the in-process run's to 1e-6 rad."""
+        cfg = config("furuta_eic_physical.yaml")
+        with tempfile.TemporaryDirectory() as tmp:
+            inproc = os.path.join(tmp, "inproc.csv")
+            subprocess.run([tool("peic_closed_loop"), cfg, "--csv", inproc, "--duration", "10", "--bem-time-budget-ms", "0"], check=True,
+                           capture_output=True)
+            run = Run(tmp, cfg, "lockstep", 10)
+            plant_rc, ctl_rc = run.finish()
+            self.assertEqual(plant_rc, 0, run.text("plant.err"))
+            self.assertEqual(ctl_rc, 0, run.text("ctl.err"))
+            a = read_csv(inproc)
+            truth = {int(r["sequence"]): r for r in read_csv(run.files["truth.csv"])}
+            ctl = {int(r["sequence"]): r for r in read_csv(run.files["ctl.csv"])}
+            self.assertEqual(len(ctl), len(a))
+            worst = 0.0
+            for k, row in enumerate(a):
+                e1_in = float(row["q0"]) - float(row["qa_ref0"])
+                e2_in = float(row["q1"]) - float(row["qe0"])
+                e1 = float(truth[k]["q1"]) - float(ctl[k]["ref1"])
+                e2 = float(truth[k]["q2"]) - float(ctl[k]["bem1"])
+                worst = max(worst, abs(e1 - e1_in), abs(e2 - e2_in))
+            print(f"max |e_lcm - e_inprocess| over {len(a)} steps: {worst:.3g} rad")
+            self.assertLess(worst, 1e-6)
+
+    def test_nan_in_state_gives_safe_command(self):
+        """A NaN reading in one state: the command answering it is the safe one, then control resumes."""
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "lockstep", 3, plant_args=["--inject-nan-at", "1.0"])
+            plant_rc, ctl_rc = run.finish()
+            self.assertEqual(plant_rc, 0, run.text("plant.err"))
+            events = decode_log(run.files["log.lcm"])
+            answer = [e for e in events if e["type"] == "command" and int(e["sequence"]) == 400]
+            self.assertTrue(answer, "no command answered the NaN state")
+            self.assertTrue(all(int(e["mode_or_status"]) == 1 for e in answer), answer)  # MODE_SAFE_STOP
+            self.assertTrue(all(float(v) == 0.0 for e in answer for v in e["values"].split()), answer)
+            later = [e for e in events if e["type"] == "command" and 401 <= int(e["sequence"]) <= 1000]
+            self.assertEqual(len({int(e["sequence"]) for e in later}), 600, "a later state went unanswered")
+            self.assertTrue(all(int(e["mode_or_status"]) == 0 for e in later), "control did not resume")
+            ctl = run.json("ctl.json")
+            self.assertGreaterEqual(ctl["safe_stops"], 1)
+            self.assertEqual(ctl["states"]["non_finite"], 1)
+            self.assertFalse(run.json("plant.json")["diverged"])
+
+    def test_recorded_log_decodes_with_generated_types(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "lockstep", 1)
+            run.finish()
+            out = subprocess.run([tool("peic_lcm_log"), run.files["log.lcm"], "--summary"], capture_output=True,
+                                 text=True, check=True).stdout
+            lines = {l.split(":")[0]: l for l in out.splitlines()}
+            self.assertIn("PEIC_STATE", lines)
+            self.assertIn("PEIC_COMMAND", lines)
+            self.assertIn("0 malformed", lines["PEIC_STATE"])
+            self.assertIn("state 400", lines["PEIC_STATE"])
+            self.assertIn("0 malformed", lines["PEIC_COMMAND"])
+
+
+class Realtime(unittest.TestCase):
+    def check_rate(self, cfg, seconds, rate):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config(cfg), "realtime", seconds)
+            plant_rc, ctl_rc = run.finish()
+            self.assertEqual(plant_rc, 0, run.text("plant.err"))
+            self.assertEqual(ctl_rc, 0, run.text("ctl.err"))
+            c, p = run.json("ctl.json"), run.json("plant.json")
+            print(f"{cfg}: {c['cycles']} cycles, {c['deadline_misses']} deadline misses, "
+                  f"step p50/p99/max {c['step_us']['p50']:.0f}/{c['step_us']['p99']:.0f}/{c['step_us']['max']:.0f} us, "
+                  f"wake p50/p99/max {c['wake_latency_us']['p50']:.0f}/{c['wake_latency_us']['p99']:.0f}/"
+                  f"{c['wake_latency_us']['max']:.0f} us, round trip p50/p99 {p['round_trip_us']['p50']:.0f}/"
+                  f"{p['round_trip_us']['p99']:.0f} us, safety reactions {c['safe_stops']}, fifo {c['realtime']['fifo']}")
+            self.assertGreaterEqual(c["cycles"], 0.95 * seconds * rate)
+            self.assertLessEqual(c["deadline_misses"], 0.001 * c["cycles"])
+            self.assertFalse(p["diverged"], p["diverge_reason"])
+
+    def test_furuta_400hz_10s_holds_its_rate(self):
+        self.check_rate("furuta_eic_physical.yaml", 10, 400)
+
+    def test_leg_200hz_10s_holds_its_rate(self):
+        self.check_rate("leg_peic_physical.yaml", 10, 200)
+
+
+class Faults(unittest.TestCase):
+    def test_killed_plant_gives_zero_command_within_3_periods_and_exit(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", 10)
+            time.sleep(2.0)
+            run.plant.kill()
+            plant_rc, ctl_rc = run.finish(stop_controller=False)
+            self.assertEqual(ctl_rc, 3, run.text("ctl.err"))
+            self.assertIn("stale", run.text("ctl.err"))
+            events = decode_log(run.files["log.lcm"])
+            last_state = max(int(e["log_us"]) for e in events if e["type"] == "state")
+            safe = [int(e["log_us"]) for e in events
+                    if e["type"] == "command" and int(e["mode_or_status"]) != 0 and int(e["log_us"]) > last_state]
+            self.assertTrue(safe, "no safe command after the plant died")
+            delay_ms = (min(safe) - last_state) / 1e3
+            print(f"first zero command {delay_ms:.2f} ms after the last state (3 periods = 7.5 ms)")
+            self.assertLessEqual(delay_ms, 7.5)
+            self.assertTrue(run.json("ctl.json")["safe_stops"] >= 1)
+
+    def test_killed_controller_plant_watchdog_zeroes_input(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", 4, plant_args=["--watchdog-ms", "20"])
+            time.sleep(2.0)
+            run.ctl.kill()
+            plant_rc, _ = run.finish(stop_controller=False)
+            self.assertEqual(plant_rc, 0, run.text("plant.err"))
+            events = decode_log(run.files["log.lcm"])
+            last_cmd = max(int(e["log_us"]) for e in events if e["type"] == "command")
+            flagged = [e for e in events if e["type"] == "state" and int(e["mode_or_status"]) & 1]
+            self.assertTrue(flagged, "the plant never flagged its watchdog")
+            delay_ms = (int(flagged[0]["log_us"]) - last_cmd) / 1e3
+            print(f"watchdog zeroed the input {delay_ms:.2f} ms after the last command (timeout 20 ms + 1 period)")
+            self.assertLessEqual(delay_ms, 20 + 2.5 + 5)  # 5 ms of scheduling slack on a shared machine
+            truth = read_csv(run.files["truth.csv"])
+            zeroed = [r for r in truth if int(r["status"]) & 1]
+            self.assertTrue(all(float(r["u1"]) == 0.0 for r in zeroed))
+            self.assertGreater(run.json("plant.json")["watchdog_periods"], 0)
+
+    def test_garbage_on_both_channels_is_dropped_and_counted(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", 4)
+            inject = []
+            for channel, kind in (("PEIC_STATE", "garbage"), ("PEIC_STATE", "truncated-state"),
+                                  ("PEIC_COMMAND", "garbage"), ("PEIC_COMMAND", "truncated-command"),
+                                  ("PEIC_COMMAND", "nan-command")):
+                inject.append(subprocess.Popen([tool("peic_lcm_inject"), "--lcm-url", run.url, "--channel", channel,
+                                                "--kind", kind, "--count", "200", "--rate", "100", "--sender-id", "1",
+                                                "--joints", "2" if channel == "PEIC_STATE" else "1"]))
+            for p in inject:
+                p.wait(timeout=30)
+            plant_rc, ctl_rc = run.finish()
+            self.assertEqual(plant_rc, 0, run.text("plant.err"))
+            self.assertEqual(ctl_rc, 0, run.text("ctl.err"))
+            c, p = run.json("ctl.json"), run.json("plant.json")
+            print(f"controller dropped {c['states']['malformed']} malformed states; plant dropped "
+                  f"{p['commands']['malformed']} malformed and {p['commands']['non_finite']} non-finite commands")
+            self.assertGreater(c["states"]["malformed"], 100)
+            self.assertGreater(p["commands"]["malformed"], 100)
+            self.assertGreater(p["commands"]["non_finite"], 50)
+            self.assertFalse(p["diverged"], p["diverge_reason"])
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--bin", required=True)
+    ap.add_argument("--repo", required=True)
+    ARGS, rest = ap.parse_known_args()
+    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)

@@ -1,0 +1,70 @@
+// The experiment-config loader: the shipped configs load; an unknown key, a
+// missing field and a wrong type each throw peic::FileError naming file and key.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "peic/control/config.hpp"
+#include "peic/core/error.hpp"
+
+namespace peic {
+namespace {
+
+const std::string kDir = PEIC_SOURCE_DIR "/configs/";
+
+TEST(Config, FurutaPhysicalLoads) {
+  const ExperimentConfig c = load_experiment_config(kDir + "furuta_eic_physical.yaml");
+  EXPECT_EQ(c.robot, "furuta");
+  EXPECT_EQ(c.law, control::ControlLaw::kEic);
+  EXPECT_EQ(c.model, ControllerModelKind::kPhysical);
+  EXPECT_DOUBLE_EQ(c.rate_hz, 400);
+  ASSERT_EQ(c.gains.kp2.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.gains.kp2[0](0.1), 1050);  // 1000 + 500 * 0.1
+  VecNd q, qd, qdd;
+  c.trajectory.eval(1.0, q, qd, qdd);
+  EXPECT_NEAR(q[0], 0.5 * std::sin(1.0) + 0.3 * std::sin(1.5), 1e-15);
+}
+
+TEST(Config, LegPeicLoadsWithBroadcastGains) {
+  const ExperimentConfig c = load_experiment_config(kDir + "leg_peic_physical.yaml");
+  EXPECT_EQ(c.law, control::ControlLaw::kPeic);
+  EXPECT_EQ(c.balance_coords, std::vector<int>{1});
+  EXPECT_EQ(c.gains.kp1.size(), 2u);
+  EXPECT_EQ(c.gains.kp2.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.trajectory.ramp(), 1.0);  // reference_ramp_s
+  EXPECT_DOUBLE_EQ(c.controller_config().reference.ramp(), 1.0);
+  EXPECT_DOUBLE_EQ(load_experiment_config(kDir + "furuta_eic_physical.yaml").trajectory.ramp(), 0.0);
+}
+
+std::string variant(const std::string& from, const std::string& to) {
+  std::ifstream in(kDir + "furuta_eic_physical.yaml");
+  std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto p = s.find(from);
+  EXPECT_NE(p, std::string::npos) << from;
+  s.replace(p, from.size(), to);
+  const std::string path = std::string(PEIC_BINARY_DIR) + "/config_test_variant.yaml";
+  std::ofstream(path) << s;
+  return path;
+}
+
+void expect_error(const std::string& path, const std::string& key) {
+  try {
+    load_experiment_config(path);
+    FAIL() << "no error for " << key;
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+  }
+}
+
+TEST(Config, UnknownKeyMissingFieldWrongType) {
+  expect_error(variant("rate_hz: 400", "rate_hz: 400\nrate_khz: 1"), "rate_khz");
+  expect_error(variant("rate_hz: 400", ""), "rate_hz");
+  expect_error(variant("rate_hz: 400", "rate_hz: fast"), "rate_hz");
+  expect_error(variant("kd2: {k0: 100", "kd2: {kx: 1, k0: 100"), "controller.gains.kd2.kx");
+  expect_error(variant("law: eic", "law: lqr"), "controller.law");
+  expect_error("/nonexistent/x.yaml", "cannot open");
+}
+
+}  // namespace
+}  // namespace peic

@@ -1,0 +1,5 @@
+# The control tests also drive the in-process closed loop (peic_experiment_lib).
+foreach(src ${srcs})
+  get_filename_component(name ${src} NAME_WE)
+  target_link_libraries(${name} PRIVATE peic_experiment_lib)
+endforeach()

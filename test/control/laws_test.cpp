@@ -1,0 +1,311 @@
+// Unit tests of the control laws: trajectories, gains, the BEM solve of
+// eq. (20), EIC eqs. (3)-(6), PEIC eqs. (23)-(25), the exact-model error
+// dynamics of eq. (26) and the no-allocation guarantee of step().
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "peic/control/controller.hpp"
+#include "test_models.hpp"
+
+namespace peic::control {
+namespace {
+
+using test::FurutaN1;
+using test::LegNominal;
+
+ControllerConfig furuta_config() {
+  ControllerConfig c;
+  c.reference = Trajectory({SumOfSines{0.0, {{0.5, 1.0, 0.0}, {0.3, 1.5, 0.0}}}});
+  c.gains.kp1 = {{10, 50, 10, 60}};
+  c.gains.kd1 = {{3, 10, 3, 13}};
+  c.gains.kp2 = {{1000, 500, 1000, 1500}};
+  c.gains.kd2 = {{100, 200, 100, 300}};
+  c.u_max = VecNd::Constant(1, 10.0);
+  c.rate_hz = 400;
+  c.balance_coords = {0};
+  return c;
+}
+
+ControllerConfig leg_config() {
+  ControllerConfig c;
+  c.reference = Trajectory({SumOfSines{0.0, {{0.5, 1.0, 0.0}}}, SumOfSines{0.0, {{0.4, 3.0, 0.0}}}});
+  c.gains.kp1 = {{15, 20, 15, 40}, {15, 20, 15, 40}};
+  c.gains.kd1 = {{3, 10, 3, 13}, {3, 10, 3, 13}};
+  c.gains.kp2 = {{100, 20, 100, 120}};
+  c.gains.kd2 = {{20, 10, 20, 30}};
+  c.u_max = VecNd::Constant(2, 50.0);
+  c.rate_hz = 200;
+  c.balance_coords = {1};
+  return c;
+}
+
+SensorReading reading(const VecNd& q, const VecNd& qd, double t) {
+  SensorReading s;
+  s.t = t;
+  s.q = q;
+  s.qd = qd;
+  return s;
+}
+
+// Ramp-in (configs reference_ramp_s): starts at rest, derivatives consistent, exact after T_r.
+TEST(Trajectory, RampInStartsAtRestAndEndsOnTheReference) {
+  const Trajectory plain = leg_config().reference;
+  Trajectory tr = plain;
+  tr.set_ramp(1.0);
+  VecNd q, qd, qdd, qp, qdp, qddp, qm, qdm, qddm, q0, qd0, qdd0;
+  tr.eval(0.0, q, qd, qdd);
+  EXPECT_EQ(q.norm() + qd.norm() + qdd.norm(), 0.0);
+  const double h = 1e-5;
+  for (double t : {0.1, 0.5, 0.93}) {
+    tr.eval(t, q, qd, qdd);
+    tr.eval(t + h, qp, qdp, qddp);
+    tr.eval(t - h, qm, qdm, qddm);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(qd[i], (qp[i] - qm[i]) / (2 * h), 1e-8);
+      EXPECT_NEAR(qdd[i], (qdp[i] - qdm[i]) / (2 * h), 1e-7);
+    }
+  }
+  for (double t : {1.0, 2.5}) {
+    tr.eval(t, q, qd, qdd);
+    plain.eval(t, q0, qd0, qdd0);
+    EXPECT_EQ((q - q0).norm() + (qd - qd0).norm() + (qdd - qdd0).norm(), 0.0);
+  }
+}
+
+TEST(Trajectory, DerivativesMatchFiniteDifferences) {
+  const Trajectory tr = furuta_config().reference;
+  VecNd q, qd, qdd, qp, qdp, qddp, qm, qdm, qddm;
+  const double h = 1e-5;
+  for (double t : {0.0, 0.7, 3.1, 12.4}) {
+    tr.eval(t, q, qd, qdd);
+    tr.eval(t + h, qp, qdp, qddp);
+    tr.eval(t - h, qm, qdm, qddm);
+    EXPECT_NEAR(q[0], 0.5 * std::sin(t) + 0.3 * std::sin(1.5 * t), 1e-15);
+    EXPECT_NEAR(qd[0], (qp[0] - qm[0]) / (2 * h), 1e-8);
+    EXPECT_NEAR(qdd[0], (qdp[0] - qdm[0]) / (2 * h), 1e-8);
+  }
+}
+
+TEST(Gains, AffineInVarianceAndClamped) {
+  const ScheduledGain k{1000, 500, 1000, 1200};
+  EXPECT_DOUBLE_EQ(k(0.0), 1000);
+  EXPECT_DOUBLE_EQ(k(0.2), 1100);
+  EXPECT_DOUBLE_EQ(k(5.0), 1200);   // upper bound
+  EXPECT_DOUBLE_EQ(k(-1.0), 1000);  // lower bound
+}
+
+// S^n1: Gamma = -0.02 c2 v - s2 = 0  =>  theta2^e = atan(-0.02 v), eq. (20).
+TEST(Bem, ClosedFormEquilibriumOfFurutaN1) {
+  FurutaN1 model;
+  RobotModel rm(model);
+  BemOptions opt;
+  opt.time_budget_s = 0;  // deterministic
+  VecNd q(2), qd(2), v(1), qe(1);
+  q << 0.3, 0.1;
+  qd << 0.5, -0.2;
+  qe << 0.0;
+  for (double vv : {0.0, 3.0, -10.0, 40.0, -25.0}) {
+    v << vv;
+    const BemStatus st = solve_bem(rm, opt, q, qd, v, qe);  // warm-started from the previous one
+    ASSERT_TRUE(st.ok) << vv;
+    EXPECT_NEAR(qe[0], std::atan(-0.02 * vv), 1e-10) << vv;
+    EXPECT_LT(st.residual_norm, 1e-10);
+  }
+}
+
+// With a residual model, Gamma includes mu_u at x = (q_a, q_u, qd_a, 0, v, 0).
+TEST(Bem, IncludesGpMean) {
+  FurutaN1 model;
+  test::FakeResidual res(2, 0.5, 0.0, 0.0);  // mu_u = 0.5 sin(q_u)
+  RobotModel rm(model, &res);
+  BemOptions opt;
+  opt.time_budget_s = 0;
+  VecNd q = VecNd::Zero(2), qd = VecNd::Zero(2), v(1), qe = VecNd::Zero(1);
+  v << 20.0;
+  ASSERT_TRUE(solve_bem(rm, opt, q, qd, v, qe).ok);
+  // -0.02 c v - s + 0.5 s = 0  =>  tan = -0.04 v
+  EXPECT_NEAR(qe[0], std::atan(-0.04 * 20.0), 1e-10);
+}
+
+TEST(Bem, FailureKeepsLastEstimate) {
+  FurutaN1 model;
+  RobotModel rm(model);
+  BemOptions opt;
+  opt.time_budget_s = 0;
+  opt.limit = 0.2;  // atan(-0.02 * 40) = -0.67 is outside
+  VecNd q = VecNd::Zero(2), qd = VecNd::Zero(2), v(1), qe(1);
+  qe << 0.05;
+  v << 40.0;
+  const BemStatus st = solve_bem(rm, opt, q, qd, v, qe);
+  EXPECT_FALSE(st.ok);
+  EXPECT_EQ(qe[0], 0.05);
+}
+
+TEST(Bem, TimeBudgetStopsTheSolve) {
+  FurutaN1 model;
+  RobotModel rm(model);
+  BemOptions opt;
+  opt.time_budget_s = 1e-12;  // already over when the first iteration checks
+  opt.max_iterations = 50;
+  VecNd q = VecNd::Zero(2), qd = VecNd::Zero(2), v(1), qe = VecNd::Zero(1);
+  v << 30.0;
+  const BemStatus st = solve_bem(rm, opt, q, qd, v, qe);
+  EXPECT_TRUE(st.timed_out);
+  EXPECT_FALSE(st.ok);
+  EXPECT_EQ(qe[0], 0.0);
+}
+
+// For n = m = 1, PEIC and EIC are the same law (Sec. V).
+TEST(Peic, CoincidesWithEicForFuruta) {
+  FurutaN1 model;
+  RobotModel rm(model);
+  EicController eic(rm, furuta_config());
+  PeicController peic(rm, furuta_config());
+  Command ue, up;
+  VecNd q(2), qd(2);
+  for (int k = 0; k < 50; ++k) {
+    const double t = 0.0025 * k;
+    q << 0.2 * std::sin(3 * t), 0.05 * std::cos(5 * t);
+    qd << 0.6 * std::cos(3 * t), -0.25 * std::sin(5 * t);
+    eic.step(reading(q, qd, t), t, ue);
+    peic.step(reading(q, qd, t), t, up);
+    EXPECT_NEAR(ue.u_unsaturated[0], up.u_unsaturated[0], 1e-9 * (1 + std::abs(ue.u_unsaturated[0])));
+  }
+}
+
+// Exact model, zero GP error: the plant's acceleration is the commanded qdd*,
+// so qdd_u = v_u^int and (EIC) Dbar_ua qdd_a + Dbar_uu qdd_u + H_u = 0.
+TEST(Eic, ExactModelRealizesCommandedAcceleration) {
+  LegNominal model;
+  RobotModel rm(model);
+  for (int law = 0; law < 2; ++law) {
+    ControllerConfig cfg = leg_config();
+    cfg.u_max = VecNd::Constant(2, 1e9);
+    std::unique_ptr<BalanceController> c;
+    if (law == 0) c = std::make_unique<EicController>(rm, cfg);
+    else c = std::make_unique<PeicController>(rm, cfg);
+    VecNd q(3), qd(3);
+    q << 0.1, -0.3, 0.05;
+    qd << 0.2, 0.1, -0.3;
+    Command out;
+    c->step(reading(q, qd, 0.4), 0.4, out);
+    MatNd D;
+    VecNd H;
+    model.mass(q, D);
+    model.bias(q, qd, H);
+    VecNd Bu = VecNd::Zero(3);
+    Bu.head(2) = out.u;
+    const VecNd qdd = D.partialPivLu().solve(Bu - H);
+    EXPECT_LT((qdd - c->data().qdd_cmd).norm(), 1e-9);
+    EXPECT_NEAR(qdd[2], c->data().v_u_int[0], 1e-9);
+    if (law == 1) EXPECT_NEAR(qdd[0], c->data().v_ext[0], 1e-9);  // q_aa follows v_a^ext exactly
+  }
+}
+
+// Eq. (26), exact model, zero GP error, PEIC on the leg: e_aa obeys
+// e'' + k_d1 e' + k_p1 e = 0 exactly (O_aa = -(Dbar^a_aa)^-1 Delta_aa = 0).
+TEST(Peic, ExternalErrorObeysLinearDynamicsOfEq26) {
+  // top-link gravity 1.0 instead of 0.1: with 0.1 the nominal model alone has
+  // no BEM root for this reference (|Dbar_ua v| > 0.1), the GP supplies it
+  LegNominal model(1.0);
+  RobotModel rm(model);
+  ControllerConfig cfg = leg_config();
+  cfg.u_max = VecNd::Constant(2, 1e9);
+  cfg.bem.time_budget_s = 0;
+  PeicController c(rm, cfg);
+  // plant = the same model, RK4 with the (static) law evaluated at every stage
+  auto f = [&](double t, const Eigen::Matrix<double, 6, 1>& x) {
+    VecNd q = x.head(3), qd = x.tail(3);
+    Command out;
+    c.step(reading(q, qd, t), t, out);
+    MatNd D;
+    VecNd H;
+    model.mass(q, D);
+    model.bias(q, qd, H);
+    VecNd Bu = VecNd::Zero(3);
+    Bu.head(2) = out.u;
+    Eigen::Matrix<double, 6, 1> dx;
+    dx.head(3) = qd;
+    dx.tail(3) = D.partialPivLu().solve(Bu - H);
+    return dx;
+  };
+  Eigen::Matrix<double, 6, 1> x;
+  x << 0.1, 0.0, 0.02, 0.0, 0.0, 0.0;  // e_aa(0) = 0.1, edot_aa(0) = 0.5 - reference slope
+  const double kp = 15, kd = 3, h = 1e-3;
+  const double e0 = 0.1, ed0 = 0.0 - 0.5;  // qd_1 - qd_1^d(0) = 0 - 0.5
+  // closed form of e'' + 3 e' + 15 e = 0
+  const double wr = -kd / 2, wi = std::sqrt(kp - kd * kd / 4);
+  double t = 0;
+  double max_err = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const auto k1 = f(t, x), k2 = f(t + h / 2, x + h / 2 * k1), k3 = f(t + h / 2, x + h / 2 * k2), k4 = f(t + h, x + h * k3);
+    x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    t += h;
+    const double e_exact = std::exp(wr * t) * (e0 * std::cos(wi * t) + (ed0 - wr * e0) / wi * std::sin(wi * t));
+    max_err = std::max(max_err, std::abs((x[0] - 0.5 * std::sin(t)) - e_exact));
+  }
+  EXPECT_LT(max_err, 1e-6);
+  EXPECT_EQ(c.data().bem_failures, 0);
+}
+
+TEST(Controller, StepDoesNotAllocate) {
+  FurutaN1 fm;
+  LegNominal lm;
+  test::FakeResidual fres(2, 0.1, 0.01, 0.02), lres(3, 0.1, 0.01, 0.02);
+  RobotModel frm(fm, &fres), lrm(lm, &lres);
+  EicController e1(frm, furuta_config());
+  PeicController p1(frm, furuta_config());
+  EicController e2(lrm, leg_config());
+  PeicController p2(lrm, leg_config());
+  VecNd q2(2), qd2(2), q3(3), qd3(3);
+  q2 << 0.1, 0.02;
+  qd2 << 0.3, -0.1;
+  q3 << 0.1, 0.2, -0.05;
+  qd3 << 0.2, -0.1, 0.3;
+  const SensorReading s2 = reading(q2, qd2, 0.1), s3 = reading(q3, qd3, 0.1);
+  Command out;
+  out.u.resize(2);
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 0; k < 5; ++k) {
+    e1.step(s2, 0.1 + 0.0025 * k, out);
+    p1.step(s2, 0.1 + 0.0025 * k, out);
+    e2.step(s3, 0.1 + 0.005 * k, out);
+    p2.step(s3, 0.1 + 0.005 * k, out);
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(e2.data().steps, 5);
+  EXPECT_TRUE(out.u.allFinite());
+}
+
+TEST(Controller, SaturatesAndReports) {
+  FurutaN1 model;
+  RobotModel rm(model);
+  ControllerConfig cfg = furuta_config();
+  cfg.u_max = VecNd::Constant(1, 0.5);
+  EicController c(rm, cfg);
+  VecNd q(2), qd(2);
+  q << 0.0, 0.2;  // far from the BEM: large internal-loop demand
+  qd << 0.0, 0.0;
+  Command out;
+  c.step(reading(q, qd, 0.0), 0.0, out);
+  EXPECT_TRUE(out.saturated);
+  EXPECT_EQ(std::abs(out.u[0]), 0.5);
+  EXPECT_GT(std::abs(out.u_unsaturated[0]), 0.5);
+  EXPECT_EQ(c.data().saturations, 1);
+}
+
+TEST(Controller, RejectsInconsistentConfig) {
+  LegNominal model;
+  RobotModel rm(model);
+  ControllerConfig cfg = leg_config();
+  cfg.balance_coords = {2};
+  EXPECT_THROW(PeicController(rm, cfg), std::invalid_argument);
+  cfg = leg_config();
+  cfg.gains.kp1.pop_back();
+  EXPECT_THROW(EicController(rm, cfg), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace peic::control
