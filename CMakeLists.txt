@@ -18,6 +18,12 @@ include(GNUInstallDirs)
 include(PeicDependencies)   # finds every dependency, names the Debian package when one is missing
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Off by default so binaries stay portable; on, Eigen's exp and the GP queries
+# vectorize with the host's AVX (bench/README.md has the figures).
+option(PEIC_MARCH_NATIVE "Compile the whole project with -march=native (binaries run only on this CPU type)" OFF)
+if(PEIC_MARCH_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 # ---- core library peic::peic: gp/, dynamics/, control/, rt/ (no MuJoCo, no LCM) ----
 file(GLOB PEIC_CORE_SOURCES CONFIGURE_DEPENDS

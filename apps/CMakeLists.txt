@@ -14,7 +14,7 @@ endfunction()
 peic_app(peic_gp SOURCES peic_gp.cpp LIBS peic::peic)
 
 # peic_closed_loop: runs one experiment config in-process (controller + MuJoCo plant + sensors).
-peic_app(peic_closed_loop SOURCES closed_loop_main.cpp LIBS peic_experiment_lib)
+peic_app(peic_closed_loop SOURCES closed_loop_main.cpp LIBS peic_cli peic_experiment_lib)
 peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic::peic peic::sim)
 
 # Command-line helpers shared by the programs.

@@ -1,29 +1,37 @@
-// peic_closed_loop CONFIG.yaml [--csv out.csv] [--repo DIR] [--duration S]
-// Runs one experiment in-process and prints mean +- std of |e| per coordinate.
+// peic_closed_loop: runs one experiment in-process (controller + MuJoCo plant +
+// sensor model) and prints mean +- std of |e| per coordinate.
 #include <cstdio>
 #include <cstring>
 #include <exception>
 #include <string>
 
+#include "common/cli.hpp"
 #include "peic/experiment/closed_loop.hpp"
 
+namespace {
+const char* kUsage =
+    "usage: peic_closed_loop CONFIG.yaml [options]\n"
+    "Runs one experiment in-process (controller + MuJoCo plant + sensor model) and prints mean +- std of |e|.\n"
+    "  --csv FILE               write the run log (one row per control step)\n"
+    "  --duration S             seconds (default: the config's)\n"
+    "  --gp-model FILE          GP model for a GP-based controller (default: the config's)\n"
+    "  --plant-model FILE       another MJCF of the same robot\n"
+    "  --bem-time-budget-ms MS  BEM time budget (0: none, deterministic; default: the config's)\n"
+    "  --repo DIR               where the config's relative paths start (default: the source tree)\n"
+    "Exit status: 0 bounded, 1 the run failed (fell, left the joint range), 2 usage or setup error.\n";
+}  // namespace
+
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: %s CONFIG.yaml [--csv out.csv] [--repo DIR] [--duration S]\n", argv[0]);
-    return 2;
-  }
-  std::string csv, repo = PEIC_DEFAULT_DATA_DIR;
-  double duration = -1, bem_budget_ms = -1;
-  for (int i = 2; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--csv")) csv = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--repo")) repo = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--duration")) duration = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--bem-time-budget-ms")) bem_budget_ms = std::stod(argv[i + 1]);
-    else { std::fprintf(stderr, "unknown option %s\n", argv[i]); return 2; }
-  }
+  peic::cli::Args args(argc, argv, kUsage);
+  args.allow({"csv", "duration", "gp-model", "plant-model", "bem-time-budget-ms", "repo"});
+  if (args.positional().size() != 1) args.fail("one CONFIG.yaml is needed");
+  const std::string csv = args.str("csv"), repo = peic::cli::data_root(args);
+  const double duration = args.num("duration", -1), bem_budget_ms = args.num("bem-time-budget-ms", -1);
   try {
     using namespace peic;
-    ExperimentConfig cfg = load_experiment_config(argv[1]);
+    ExperimentConfig cfg = load_experiment_config(args.positional()[0]);
+    if (args.has("gp-model")) cfg.gp_model = cli::absolute(args.str("gp-model"));
+    if (args.has("plant-model")) cfg.mjcf = cli::absolute(args.str("plant-model"));
     if (bem_budget_ms >= 0) cfg.bem.time_budget_s = bem_budget_ms * 1e-3;  // 0: deterministic, no wall-clock budget
     auto stack = experiment::make_controller(cfg, repo);
     sim::MujocoPlant plant = experiment::make_plant(cfg, repo);

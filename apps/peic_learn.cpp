@@ -28,6 +28,8 @@ const char* kUsage =
     "  --duration S      collection length in seconds (default: excitation.duration_s)\n"
     "  --seed N          GP optimizer restarts / subset seed (default 1)\n"
     "  --repo DIR        repository / data root for the relative paths of the config\n"
+    "  --plant-model F   collect on this MJCF (another model of the same robot; absolute or\n"
+    "                    relative to the working directory) instead of the config's plant.mjcf\n"
     "  --csv FILE        also write the collection run log (CSV)\n"
     "  --data FILE       also write the usable training rows: t, x (3 dof), H^e (dof) (CSV)\n"
     "  --quiet           no progress output\n"
@@ -53,7 +55,7 @@ void write_data_csv(const peic::experiment::LearningData& d, const std::string& 
 
 int main(int argc, char** argv) {
   peic::cli::Args a(argc, argv, kUsage);
-  a.allow({"config", "out", "duration", "seed", "repo", "csv", "data", "quiet"});
+  a.allow({"config", "out", "duration", "seed", "repo", "plant-model", "csv", "data", "quiet"});
   if (!a.positional().empty()) a.fail("unexpected argument '" + a.positional()[0] + "'");
   const std::string config = a.required("config");
   const std::string repo = peic::cli::data_root(a);
@@ -76,6 +78,11 @@ int main(int argc, char** argv) {
     experiment::LearnOptions lo;
     lo.duration_s = duration;
     lo.seed = static_cast<std::uint64_t>(seed);
+    if (a.has("plant-model")) {
+      const std::string pm = a.required("plant-model");
+      if (!std::filesystem::exists(pm)) throw FileError(pm, "--plant-model: no such file");
+      lo.plant_model = std::filesystem::absolute(pm).string();
+    }
     if (!quiet) lo.log = [](const std::string& s) { std::fprintf(stderr, "peic_learn: %s\n", s.c_str()); };
     const experiment::LearningReport rep = experiment::learn(cfg, repo, lo);
     const std::filesystem::path parent = std::filesystem::path(out).parent_path();

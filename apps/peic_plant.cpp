@@ -177,8 +177,8 @@ int main(int argc, char** argv) {
     std::string diverge_reason;
     std::int64_t periods_run = 0;
     const double balance_limit = args.num("balance-limit", cfg.balance_loss_limit);
-    peic::rt::PeriodicClock clock(static_cast<std::int64_t>(std::llround(plant.timestep() * 1e9)));
-    clock.start();
+    const auto substep_ns = static_cast<std::int64_t>(std::llround(plant.timestep() * 1e9));
+    const std::int64_t t_start_ns = peic::rt::monotonic_ns();
     for (std::int64_t k = 0; k < periods && !g_stop; ++k) {
       periods_run = k + 1;
       publish_state(k);
@@ -210,8 +210,15 @@ int main(int argc, char** argv) {
       } else {
         // realtime: one physics step per timestep of wall time; the newest
         // command takes effect at the next physics step after it arrives.
+        // A late substep is caught up, not skipped: plant time stays locked to
+        // the wall clock and states go out on the same grid every period.
         for (int j = 0; j < substeps; ++j) {
-          clock.wait_next();
+          const std::int64_t target = t_start_ns + (k * substeps + j + 1) * substep_ns;
+          if (peic::rt::monotonic_ns() < target) {
+            const timespec ts = peic::rt::to_timespec(target);
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+            }
+          }
           take_command(k);
           watchdog();
           plant.set_input(u);

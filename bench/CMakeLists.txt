@@ -4,6 +4,9 @@
 # -march=native; the library itself keeps the default flags (see the note below).
 option(PEIC_NATIVE "Compile peic_bench with -march=native" OFF)
 file(GLOB PEIC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT TARGET peic_experiment_lib)
+  list(FILTER PEIC_BENCH_SOURCES EXCLUDE REGEX "control_[a-z]+\\.cpp$")
+endif()
 add_executable(peic_bench ${PEIC_BENCH_SOURCES})
 target_link_libraries(peic_bench PRIVATE peic::peic benchmark::benchmark)
 # The control benchmarks build their controllers and record their sensor inputs with the
@@ -11,10 +14,13 @@ target_link_libraries(peic_bench PRIVATE peic::peic benchmark::benchmark)
 if(TARGET peic_experiment_lib)
   target_link_libraries(peic_bench PRIVATE peic_experiment_lib)
 else()
-  message(WARNING "peic_bench needs peic_experiment_lib (PEIC_BUILD_APPS=ON) for BM_ControlStep/BM_BemSolve")
+  message(WARNING "peic_bench without BM_ControlStep/BM_BemSolve: they need peic_experiment_lib (PEIC_BUILD_APPS=ON)")
+  target_compile_definitions(peic_bench PRIVATE PEIC_BENCH_NO_CONTROL=1)
 endif()
 target_compile_definitions(peic_bench PRIVATE PEIC_BENCH_REPO="${PROJECT_SOURCE_DIR}")
-if(PEIC_NATIVE)
+# A project-wide -march=native (top-level PEIC_MARCH_NATIVE, bench/README.md) already gives
+# the bench the flag with the library's own (wider) alignment: then nothing to do here.
+if(PEIC_NATIVE AND NOT PEIC_MARCH_NATIVE)
   # Eigen's alignment must match the library's (built without -march=native): keep 16 bytes,
   # so objects and heap blocks shared with libpeic have one layout and one allocator (plain
   # malloc, as in the library); the wider AVX loads are then unaligned ones.

@@ -20,7 +20,7 @@ namespace {
 constexpr int kBasis = 256;       // M per channel
 constexpr int kTrainRows = 1500;  // rows given to gp::fit
 constexpr double kRunSeconds = 30.0;
-constexpr double kSettleSeconds = 1.0;
+constexpr double kSettleSeconds = 0.0;  // the start (from rest) is where the loop begins: keep it
 
 struct CaseSpec {
   const char* config;      // the benchmarked controller's experiment

@@ -8,17 +8,22 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <string>
 
+#ifndef PEIC_BENCH_NO_CONTROL
 #include "control_fixture.hpp"
 #include "peic/gp/model_file.hpp"
+#endif
 
 int main(int argc, char** argv) {
+#ifndef PEIC_BENCH_NO_CONTROL
   constexpr const char* kSave = "--peic_save_models=";
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], kSave, std::strlen(kSave)) != 0) continue;
     const std::string dir = argv[i] + std::strlen(kSave);
     try {
+      std::filesystem::create_directories(dir);
       for (const std::string& name : peic::bench::control_cases()) {
         peic::bench::ControlFixture& f = peic::bench::control_fixture(name);
         if (!f.stack.gp) continue;
@@ -32,6 +37,7 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+#endif
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

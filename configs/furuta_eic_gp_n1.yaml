@@ -22,11 +22,13 @@ plant:
   mjcf: models/furuta/furuta.xml
 rate_hz: 400
 duration_s: 30
-# Ramp-in of the reference over the first second (trajectory.hpp): starting at rest
-# on theta1^d with qdot1^d(0) = 0.95 rad/s, the EIC asks for |qdd1*| ~ 60 rad/s^2 in
-# the first steps, far outside the learned data; the GP-EIC then falls within 0.1 s
-# (measured). The comparison runs the physical-model EIC with the same ramp.
-reference_ramp_s: 1.0
+# Ramp-in of the reference over the first 3 s (trajectory.hpp), the same for the
+# collection and for the physical-model EIC it is compared with (furuta_gp_test).
+# Still needed with the Newton row solve: with 1 s the GP-EIC overshoots the arm
+# during the ramp (qd1 ~ 3 rad/s, outside the data), the BEM jumps to a spurious
+# root and it falls at ~0.7 s for 5 of 6 models (S^n1/S^n2, peic_learn seeds 1-3);
+# with 3 s every one of them stays up for 30 s (measured, see configs/README.md).
+reference_ramp_s: 3.0
 input_limits: [10]
 balance_loss_limit: 0.3
 trajectory:                 # theta1^d = 0.5 sin t + 0.3 sin 1.5t rad (Sec. V)

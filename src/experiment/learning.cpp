@@ -297,7 +297,14 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
 
   LearningReport rep;
   auto t0 = std::chrono::steady_clock::now();
-  rep.collection = collect(cfg, repo_root, lo.duration_s);
+  if (!lo.plant_model.empty()) {
+    ExperimentConfig c = cfg;
+    c.mjcf = lo.plant_model;  // resolve(): absolute, or relative to repo_root
+    say("collection plant: " + ExperimentConfig::resolve(repo_root, c.mjcf));
+    rep.collection = collect(c, repo_root, lo.duration_s);
+  } else {
+    rep.collection = collect(cfg, repo_root, lo.duration_s);
+  }
   rep.collect_seconds = seconds_since(t0);
   {
     std::ostringstream os;

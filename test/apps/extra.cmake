@@ -25,3 +25,4 @@ foreach(t ${_peic_proc_tests})
   endif()
   set_tests_properties(processes.${t} PROPERTIES LABELS "${_labels}" TIMEOUT 180)
 endforeach()
+

@@ -143,9 +143,12 @@ class Lockstep(unittest.TestCase):
             lines = {l.split(":")[0]: l for l in out.splitlines()}
             self.assertIn("PEIC_STATE", lines)
             self.assertIn("PEIC_COMMAND", lines)
-            self.assertIn("0 malformed", lines["PEIC_STATE"])
-            self.assertIn("state 400", lines["PEIC_STATE"])
-            self.assertIn("0 malformed", lines["PEIC_COMMAND"])
+            import re
+            for ch, typ in (("PEIC_STATE", "state"), ("PEIC_COMMAND", "command")):
+                self.assertIn(" 0 malformed", lines[ch])
+                n = int(re.search(rf" {typ} (\d+)", lines[ch]).group(1))
+                # 400 states in 1 s; the logger may join a moment after the first ones
+                self.assertGreaterEqual(n, 380, lines[ch])
 
 
 class Realtime(unittest.TestCase):

@@ -45,6 +45,7 @@ TEST(SavitzkyGolay, ExactForPolynomialsUpToItsOrder) {
 struct RunResult {
   experiment::RunLog log;
   experiment::ErrorStats stats;
+  long gp_solve_failures = 0, gp_solve_unconverged = 0;
 };
 
 RunResult run(const ExperimentConfig& cfg) {
@@ -54,6 +55,8 @@ RunResult run(const ExperimentConfig& cfg) {
   RunResult r;
   r.log = experiment::run_closed_loop(plant, sensors, *stack.controller, experiment::run_options(cfg));
   r.stats = experiment::error_stats(r.log);
+  r.gp_solve_failures = stack.controller->data().gp_solve_failures;
+  r.gp_solve_unconverged = stack.controller->data().gp_solve_unconverged;
   return r;
 }
 
@@ -68,10 +71,10 @@ RunResult physical_baseline(const ExperimentConfig& gp_cfg) {
 void print(const char* what, const RunResult& r) {
   const auto& s = r.stats;
   std::printf("%-28s %s: |e1| %.4f +- %.4f, |e2| %.4f +- %.4f rad, max |theta2| %.4f, bem failures %ld, "
-              "saturated steps %ld\n",
+              "saturated steps %ld, row-solve fallbacks %ld, unconverged %ld\n",
               what, r.log.failed ? ("FAILED at " + std::to_string(r.log.fail_time) + " s").c_str() : "bounded",
               s.mean_abs_ea[0], s.std_abs_ea[0], s.mean_abs_eu[0], s.std_abs_eu[0], s.max_abs_qu, r.log.bem_failures,
-              r.log.saturations);
+              r.log.saturations, r.gp_solve_failures, r.gp_solve_unconverged);
 }
 
 class FurutaGp : public ::testing::TestWithParam<const char*> {};

@@ -1,10 +1,23 @@
 // Unit tests of the control laws: trajectories, gains, the BEM solve of
 // eq. (20), EIC eqs. (3)-(6), PEIC eqs. (23)-(25), the exact-model error
 // dynamics of eq. (26) and the no-allocation guarantee of step().
+//
+// Eigen's malloc guard reports through eigen_assert, which is compiled out in
+// Release; as in test/dynamics/no_allocation_test.cpp it is routed to a flag
+// here, so the no-allocation check is on in every build type.
+inline bool g_eigen_assert_failed = false;
+#define eigen_assert(x)                     \
+  do {                                      \
+    if (!(x)) g_eigen_assert_failed = true; \
+  } while (false)
 #define EIGEN_RUNTIME_NO_MALLOC
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <memory>
+#include <time.h>
 
 #include "peic/control/controller.hpp"
 #include "test_models.hpp"
@@ -267,6 +280,7 @@ TEST(Controller, StepDoesNotAllocate) {
   const SensorReading s2 = reading(q2, qd2, 0.1), s3 = reading(q3, qd3, 0.1);
   Command out;
   out.u.resize(2);
+  g_eigen_assert_failed = false;
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 0; k < 5; ++k) {
     e1.step(s2, 0.1 + 0.0025 * k, out);
@@ -275,7 +289,23 @@ TEST(Controller, StepDoesNotAllocate) {
     p2.step(s3, 0.1 + 0.005 * k, out);
   }
   Eigen::internal::set_is_malloc_allowed(true);
-  EXPECT_EQ(e2.data().steps, 5);
+  EXPECT_FALSE(g_eigen_assert_failed) << "step() allocated (or an Eigen assertion failed)";
+  // the guard itself works in this build
+  Eigen::internal::set_is_malloc_allowed(false);
+  { Eigen::VectorXd heap(1000); heap.setZero(); }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_TRUE(g_eigen_assert_failed);
+  g_eigen_assert_failed = false;
+  // and again from a warm start (the Newton row solve runs in every step above: FakeResidual)
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 0; k < 5; ++k) {
+    e1.step(s2, 0.2 + 0.0025 * k, out);
+    e2.step(s3, 0.2 + 0.005 * k, out);
+    p2.step(s3, 0.2 + 0.005 * k, out);
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_FALSE(g_eigen_assert_failed);
+  EXPECT_EQ(e2.data().steps, 10);
   EXPECT_TRUE(out.u.allFinite());
 }
 
@@ -305,6 +335,164 @@ TEST(Controller, RejectsInconsistentConfig) {
   cfg = leg_config();
   cfg.gains.kp1.pop_back();
   EXPECT_THROW(EicController(rm, cfg), std::invalid_argument);
+}
+
+
+// A residual whose unactuated mean depends on the actuated accelerations, as the
+// learned H_u^e does on the data manifold: mu_u = sum_j c_j qdd_aj + a sin(q_u)
+// + b sin(qdd_a0) (b: a nonlinear term so Newton needs several iterations);
+// mu_a = 0.3 qdd_a.
+struct SlopedResidual : ResidualModelImpl<SlopedResidual> {
+  int N, n;
+  std::vector<double> c;
+  double a, b;
+  SlopedResidual(int dof, int num_act, std::vector<double> slopes, double amp, double nl)
+      : N(dof), n(num_act), c(std::move(slopes)), a(amp), b(nl) {}
+  int dof() const override { return N; }
+  template <class T> T mean_channel_t(int ch, const T* x) const {
+    using std::sin;
+    const T* qdd = x + 2 * N;
+    if (ch < n) return 0.3 * qdd[ch];
+    T r = a * sin(x[ch]) + b * sin(qdd[0]);
+    for (int j = 0; j < n; ++j) r += c[j] * qdd[j];
+    return r;
+  }
+  void predict(const double* x, VecNd& mean, VecNd& var) noexcept override {
+    mean.resize(N);
+    var.setConstant(N, 0.01);
+    for (int ch = 0; ch < N; ++ch) mean[ch] = mean_channel_t(ch, x);
+  }
+};
+
+// The Furuta S^n2 situation (Dbar_ua = +0.01, learned dmu_u/dqdd_a ~ -0.03):
+// the fixed point on qdd diverges (ratio -3), Newton satisfies the row.
+TEST(GpRowSolve, NewtonSolvesTheS2RowWhereTheFixedPointDiverges) {
+  test::FurutaN2 model;
+  SlopedResidual res(2, 1, {-0.03}, -1.0, 0.002);  // mu_u carries the gravity term -sin(q_u)
+  RobotModel rm(model, &res);
+  VecNd q(2), qd(2);
+  double worst_newton = 0.0, worst_fp = 0.0;
+  for (int solve = 0; solve < 2; ++solve) {
+    ControllerConfig cfg = furuta_config();
+    cfg.u_max = VecNd::Constant(1, 1e9);
+    cfg.bem.time_budget_s = 0;
+    cfg.gp_solve = solve == 0 ? GpSolve::kNewton : GpSolve::kFixedPoint;
+    cfg.gp_passes = 6;
+    EicController c(rm, cfg);
+    Command out;
+    for (int k = 0; k < 40; ++k) {
+      const double t = 0.0025 * k;
+      q << 0.2 * std::sin(3 * t), 0.02 * std::cos(5 * t);
+      qd << 0.6 * std::cos(3 * t), -0.1 * std::sin(5 * t);
+      c.step(reading(q, qd, t), t, out);
+      const ControllerData& d = c.data();
+      // the row at the returned qdd*, independently
+      double x[6] = {q[0], q[1], qd[0], qd[1], d.qdd_cmd[0], d.qdd_cmd[1]};
+      const double g = 0.01 * d.qdd_cmd[0] + 0.02 * d.qdd_cmd[1] + res.mean_channel(1, x);
+      if (solve == 0) {
+        ASSERT_TRUE(d.gp_solve_ok) << k << " it " << d.gp_iterations << " |g| " << d.gp_row_residual << " qdd " << d.qdd_cmd.transpose() << " fail " << d.gp_solve_failures;
+        EXPECT_LT(std::abs(g), 1e-9) << k;
+        EXPECT_LE(d.gp_iterations, 5);
+        // u uses H^gp at x* = (q, qd, qdd*)
+        EXPECT_NEAR(out.u_unsaturated[0], 0.02 * d.qdd_cmd[0] + 0.01 * d.qdd_cmd[1] + 0.3 * d.qdd_cmd[0], 1e-9);
+        worst_newton = std::max(worst_newton, std::abs(g));
+      } else {
+        worst_fp = std::isfinite(g) ? std::max(worst_fp, std::abs(g)) : 1e300;
+      }
+    }
+    if (solve == 0) EXPECT_EQ(c.data().gp_solve_failures, 0);
+  }
+  EXPECT_LT(worst_newton, 1e-9);
+  EXPECT_GT(worst_fp, 1.0);  // the fixed point has run away
+}
+
+// Leg (n = 2 > m = 1): EIC takes the min-norm solution of the row (qdd_a in the
+// row space of J = dg/dqdd_a, the D_ua^+ of eq. (5)); PEIC solves for qdd_au only,
+// with qdd_aa = v_a^ext.
+TEST(GpRowSolve, LegEicMinNormAndPeicBalanceCoordinate) {
+  LegNominal model(1.0);
+  SlopedResidual res(3, 2, {-0.04, 0.03}, 0.05, 0.0);  // linear in qdd: J constant
+  RobotModel rm(model, &res);
+  VecNd q(3), qd(3);
+  q << 0.1, -0.3, 0.05;
+  qd << 0.2, 0.1, -0.3;
+  for (int law = 0; law < 2; ++law) {
+    ControllerConfig cfg = leg_config();
+    cfg.u_max = VecNd::Constant(2, 1e9);
+    cfg.bem.time_budget_s = 0;
+    std::unique_ptr<BalanceController> c;
+    if (law == 0) c = std::make_unique<EicController>(rm, cfg);
+    else c = std::make_unique<PeicController>(rm, cfg);
+    Command out;
+    c->step(reading(q, qd, 0.4), 0.4, out);
+    const ControllerData& d = c->data();
+    MatNd D;
+    model.mass(q, D);
+    double x[9];
+    for (int i = 0; i < 3; ++i) x[i] = q[i], x[3 + i] = qd[i], x[6 + i] = d.qdd_cmd[i];
+    const double g = D.row(2).dot(d.qdd_cmd) + 1.0 * std::sin(q[2]) + res.mean_channel(2, x);
+    EXPECT_TRUE(d.gp_solve_ok);
+    EXPECT_LT(std::abs(g), 1e-9);
+    EXPECT_NEAR(d.qdd_cmd[2], d.v_u_int[0], 1e-12);
+    const double J0 = D(2, 0) - 0.04, J1 = D(2, 1) + 0.03;
+    if (law == 0) EXPECT_NEAR(J1 * d.qdd_cmd[0] - J0 * d.qdd_cmd[1], 0.0, 1e-9);  // qdd_a parallel to J^T
+    else EXPECT_NEAR(d.qdd_cmd[0], d.v_ext[0], 1e-12);
+  }
+}
+
+// A singular row (dmu_u/dqdd_a cancels Dbar_ua exactly) falls back to the last qdd*.
+TEST(GpRowSolve, SingularRowFallsBackToLastCommand) {
+  test::FurutaN2 model;
+  SlopedResidual res(2, 1, {-0.01}, 0.05, 0.0);  // J = 0.01 - 0.01 = 0
+  RobotModel rm(model, &res);
+  ControllerConfig cfg = furuta_config();
+  cfg.bem.time_budget_s = 0;
+  EicController c(rm, cfg);
+  VecNd q(2), qd(2);
+  q << 0.1, 0.02;
+  qd << 0.3, -0.1;
+  Command out;
+  c.step(reading(q, qd, 0.1), 0.1, out);
+  EXPECT_EQ(c.data().gp_solve_failures, 1);
+  EXPECT_FALSE(c.data().gp_solve_ok);
+  EXPECT_EQ(c.data().qdd_cmd[0], 0.0);  // the last qdd* (reset: 0)
+  EXPECT_TRUE(out.u.allFinite());
+}
+
+// The BEM budget is measured in thread CPU time, checked once per cost
+// evaluation; the check costs a small fraction of one evaluation.
+TEST(Bem, CpuClockOverhead) {
+  const int K = 20000;
+  double t0 = detail::thread_cpu_seconds(), sink = 0.0;
+  for (int k = 0; k < K; ++k) sink += detail::thread_cpu_seconds();
+  const double per_call = (detail::thread_cpu_seconds() - t0) / K;
+  FurutaN1 model;
+  test::FakeResidual res(2, 0.1, 0.01, 0.0);
+  RobotModel rm(model, &res);
+  BemOptions opt;
+  opt.time_budget_s = 0;
+  VecNd q(2), qd(2), v(1), qe = VecNd::Zero(1);
+  q << 0.1, 0.05;
+  qd << 0.2, 0.0;
+  int evals = 0;
+  t0 = detail::thread_cpu_seconds();
+  for (int k = 0; k < 2000; ++k) {
+    v << 5.0 * std::sin(0.01 * k);
+    evals += solve_bem(rm, opt, q, qd, v, qe).iterations + 1;
+  }
+  const double per_eval = (detail::thread_cpu_seconds() - t0) / evals;
+  std::printf("thread CPU clock: %.3f us per call; BEM (analytic toy model): %.3f us per cost evaluation\n",
+              1e6 * per_call, 1e6 * per_eval);
+  EXPECT_GT(sink, 0.0);
+  EXPECT_LT(per_call, 5e-6);
+}
+
+// A preempted (sleeping) thread does not use up the CPU-time budget.
+TEST(Bem, BudgetIgnoresPreemption) {
+  const double c0 = detail::thread_cpu_seconds();
+  timespec ts{0, 20000000};  // 20 ms asleep
+  nanosleep(&ts, nullptr);
+  EXPECT_LT(detail::thread_cpu_seconds() - c0, 5e-3);
 }
 
 }  // namespace

@@ -5,10 +5,17 @@
 // TinySolverAutoDiffFunction: fixed sizes (m = 1 or 2), no heap allocation,
 // autodiff through the model's Jet overloads and the GP mean.
 //
-// Budget: at most `max_iterations` LM iterations and `time_budget_s` of wall
-// time. TinySolver has no clock, so the residual functor checks a deadline
-// and, once it has passed, returns a huge residual: every further step is
-// rejected at the cost of one cheap call, and Solve returns. A solve that
+// Budget: at most `max_iterations` LM iterations and `time_budget_s` of the
+// calling thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so that only a
+// genuinely slow solve trips it: wall time would count preemption on a loaded
+// machine and make runs non-repeatable. TinySolver has no clock, so the
+// residual functor checks the deadline once per cost evaluation (one per LM
+// iteration plus the final one) and, once it has passed, returns a huge
+// residual: every further step is rejected at the cost of one cheap call, and
+// Solve returns. Cost of the check: one clock_gettime (a system call for the
+// thread CPU clock, ~0.2-0.5 us; measured in laws_test Bem.CpuClockOverhead)
+// against ~1-20 us per cost evaluation (Jet autodiff through the model and
+// the GP mean). A solve that
 // times out, hits the iteration cap, is not finite or leaves |q_u| <= limit
 // is a failure: the last estimate is kept and counted.
 #pragma once
@@ -16,7 +23,8 @@
 #include <ceres/tiny_solver.h>
 #include <ceres/tiny_solver_autodiff_function.h>
 
-#include <chrono>
+#include <time.h>
+
 #include <cmath>
 
 #include "peic/control/robot_model.hpp"
@@ -25,7 +33,7 @@ namespace peic::control {
 
 struct BemOptions {
   int max_iterations = 20;
-  double time_budget_s = 5e-4;   ///< 0: no time limit
+  double time_budget_s = 5e-4;   ///< thread CPU time per solve [s]; 0: no time limit
   double limit = 1.0;            ///< |q_u^e| above this [rad] counts as a failure
   double gradient_tolerance = 1e-14;
   double parameter_tolerance = 1e-12;
@@ -40,7 +48,12 @@ struct BemStatus {
 
 namespace detail {
 
-using Clock = std::chrono::steady_clock;
+/// CPU time of the calling thread [s] (CLOCK_THREAD_CPUTIME_ID; 0 if unavailable).
+inline double thread_cpu_seconds() noexcept {
+  timespec ts;
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 template <int M>
 struct BemCost {
@@ -48,13 +61,13 @@ struct BemCost {
   const VecNd* q = nullptr;   // current q (q_a used; q_u replaced by the unknown)
   const VecNd* qd = nullptr;  // current qd (qd_u replaced by 0)
   const VecNd* v = nullptr;   // v^ext (n entries)
-  Clock::time_point deadline{};
+  double deadline = 0.0;  // thread CPU time [s]
   bool use_deadline = false;
   mutable bool timed_out = false;
 
   template <class T>
   bool operator()(const T* qu, T* res) const {
-    if (use_deadline && (timed_out || Clock::now() > deadline)) {
+    if (use_deadline && (timed_out || thread_cpu_seconds() > deadline)) {
       timed_out = true;
       for (int i = 0; i < M; ++i) res[i] = T(1e30);
       return true;
@@ -103,9 +116,7 @@ BemStatus solve_bem_fixed(const RobotModel& model, const BemOptions& opt, const 
   cost.qd = &qd;
   cost.v = &v;
   cost.use_deadline = opt.time_budget_s > 0.0;
-  if (cost.use_deadline)
-    cost.deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                       std::chrono::duration<double>(opt.time_budget_s));
+  if (cost.use_deadline) cost.deadline = thread_cpu_seconds() + opt.time_budget_s;
   AutoDiff f(cost);
   ceres::TinySolver<AutoDiff> solver;
   solver.options.max_num_iterations = opt.max_iterations;

@@ -6,22 +6,41 @@
 //   qhat_u^e = argmin ||Gamma(q_u; v^ext)||                               eq. (20)
 //   v_u^int = qdd_u^e - k_p2(Sigma_u) ehat_u - k_d2(Sigma_u) edot_u       eq. (21)
 // then a law-specific commanded acceleration qdd* of all coordinates and
-//   u = [Dbar qdd* + H^gp]_a                                       eqs. (6), (25)
+//   u = [Dbar qdd* + H^gp(x*)]_a,  x* = (q, qd, qdd*)              eqs. (6), (25)
 // with qdd*_u = v_u^int, the unactuated acceleration the law imposes; with an
 // exact model the closed loop is qdd = qdd* (error dynamics of eq. (26)).
+//
+// The unactuated rows with a GP (GpSolve::kNewton, the default). H^gp depends
+// on qdd through x = (q, qd, qdd) (eq. (16)), so the row the law enforces,
+//   g(z) = [Dbar qdd*(z) + Hbar + mu(q, qd, qdd*(z))]_u = 0,
+// is nonlinear in the unknown actuated accelerations z (EIC: all of qdd_a,
+// eq. (5); PEIC: qdd_au, eq. (25), with qdd_aa = v_a^ext fixed; qdd_u = v_u^int
+// in both). It is solved by Newton's method, J = dg/dz = Dbar_{u,z} + dmu_u/dz
+// by forward-mode autodiff (Jet1, one direction per unknown) through the GP
+// mean, warm-started from the last step's qdd*:
+//   z+ = J^T (J J^T)^-1 (J z - g)   (EIC, n > m: the min-norm solution of the
+//        linearized row, = D_ua^+ of eq. (5) when mu does not depend on qdd;
+//        n = m and PEIC: the plain Newton step z - J^-1 g),
+// each step bounded to |dz|_inf <= newton_max_step. A near-singular J
+// (sigma_min(J) < newton_singular_tol sigma_max(Dbar_{u,z})) or a non-finite
+// iterate falls back to the last qdd* (counted: ControllerData::gp_solve_failures).
+// Why not a fixed point on qdd (GpSolve::kFixedPoint, the old gp_passes): it
+// converges only if |dmu_u/dz| < |Dbar_{u,z}|; on the data manifold
+// dmu_u/dqdd_a = Dbar_uu D_uu^-1 D_ua - Dbar_ua, which for the Furuta S^n2
+// (Dbar_ua = +0.01) is about -0.03: ratio -3, divergent (test/control/laws_test.cpp).
+// The gains are scheduled on the variances at (q, qd, previous qdd*) (the
+// variance at x* would feed back into v^ext and so into x* itself).
 //
 // Design decisions (see docs in configs/README.md):
 //  * the BEM derivatives in eq. (21) are neglected by default (qdot_u^e =
 //    qddot_u^e = 0) or, optionally, qdot_u^e is a first-order filtered
 //    difference of the BEM; the pole analysis (analysis.hpp) decides;
-//  * the GP input x = (q, qd, qdd) uses, for qdd, the acceleration the law
-//    commands (the true one is not measured): first the previous step's qdd*,
-//    then (gp_passes > 1) this step's, as in learned inverse dynamics;
 //  * D_ua^+ of eq. (5) is the Moore-Penrose inverse D_ua^T (D_ua D_ua^T)^-1
 //    (the paper's (D^T D)^-1 D^T is singular for n > m; both equal
 //    V Lambda^+ U^T of eq. (7) for full-rank D_ua).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -36,6 +55,8 @@ namespace peic::control {
 
 enum class ControlLaw { kEic, kPeic };
 enum class BemDerivative { kNeglect, kFiltered };
+/// How the unactuated rows are solved for qdd* when H^gp depends on qdd (see above).
+enum class GpSolve { kNewton, kFixedPoint };
 
 /// Immutable settings of one controller (from the experiment config).
 struct ControllerConfig {
@@ -47,7 +68,13 @@ struct ControllerConfig {
   double bem_derivative_cutoff_hz = 5.0;  ///< for kFiltered
   double rate_hz = 400.0;                 ///< control rate (step period for the filter)
   std::vector<int> balance_coords;        ///< PEIC: indices of q_au within q_a (m entries), eq. (23)
-  /// With a GP: how often H^gp is evaluated per step. Pass 1 uses the previous
+  /// With a GP: the solve of the unactuated rows (see the file comment).
+  GpSolve gp_solve = GpSolve::kNewton;
+  int newton_iterations = 8;         ///< kNewton: at most this many Newton steps
+  double newton_tolerance = 1e-12;   ///< kNewton: stop when |g|_inf <= tol (1 + |Dbar_u qdd*| + |Hbar_u|)
+  double newton_max_step = 200.0;    ///< kNewton: |dz|_inf per step [rad/s^2]
+  double newton_singular_tol = 1e-3; ///< kNewton: fallback when sigma_min(J) < tol sigma_max(Dbar_{u,z})
+  /// kFixedPoint only: how often H^gp is evaluated per step. Pass 1 uses the previous
   /// qdd* in x = (q, qd, qdd); each further pass re-evaluates at this step's qdd*.
   int gp_passes = 2;
 };
@@ -64,11 +91,18 @@ struct ControllerData {
   VecNd e_u;                        ///< ehat_u = q_u - qhat_u^e
   VecNd v_u_int;                    ///< eq. (21)
   VecNd qdd_cmd;                    ///< qdd* (all coordinates)
-  VecNd qdd_gp;                     ///< the qdd entering the GP input (previous qdd*)
+  VecNd qdd_gp;                     ///< the previous step's qdd* (gain variances, Newton warm start)
   MatNd D;                          ///< Dbar(q)
-  VecNd H;                          ///< H^gp
+  VecNd H;                          ///< H^gp at x* = (q, qd, qdd*) (kNewton) -- what u uses
+  VecNd Hbar;                       ///< Hbar(q, qd) of the nominal model
+  VecNd var_star;                   ///< GP variances at x* (logs only)
   BemStatus bem;                    ///< last BEM solve
+  int gp_iterations = 0;            ///< Newton steps of this step's row solve
+  double gp_row_residual = 0.0;     ///< |g|_inf of the unactuated rows at qdd* (with a GP)
+  bool gp_solve_ok = true;          ///< this step's row solve converged (else: fallback or unconverged)
   long steps = 0, bem_failures = 0, bem_timeouts = 0, saturations = 0;
+  long gp_solve_failures = 0;       ///< fallbacks to the last qdd* (singular J / non-finite)
+  long gp_solve_unconverged = 0;    ///< Newton hit newton_iterations (last iterate used if |g| decreased)
   bool started = false;
   double x[3 * kMaxDof] = {};       ///< GP input scratch
 };
@@ -117,11 +151,17 @@ class BalanceController {
     d.v_u_int = -d.kp2.cwiseProduct(d.e_u) - d.kd2.cwiseProduct(s.qd.tail(m) - d.qe_dot);
     // law-specific qdd*, then u = [Dbar qdd* + H^gp]_a
     d.qdd_cmd.resize(N);
-    commanded_acceleration(d);
-    for (int pass = 1; pass < cfg_.gp_passes && model_.has_residual(); ++pass) {
-      VecNd var_pass(N);  // the gains keep the first pass's variances
-      model_.evaluate(s.q, s.qd, d.qdd_cmd, d.D, d.H, var_pass, d.x);
+    if (model_.has_residual() && cfg_.gp_solve == GpSolve::kNewton) {
+      solve_rows_newton(s, d);
+      // the actuated rows at the consistent x* = (q, qd, qdd*)
+      model_.evaluate(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.var_star, d.x);
+    } else {
       commanded_acceleration(d);
+      for (int pass = 1; pass < cfg_.gp_passes && model_.has_residual(); ++pass) {
+        model_.evaluate(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.var_star, d.x);  // the gains keep the first pass's variances
+        commanded_acceleration(d);
+      }
+      if (model_.has_residual()) d.gp_row_residual = row_residual_inf(s, d);
     }
     out.u_unsaturated = (d.D.topRows(n) * d.qdd_cmd + d.H.head(n));
     out.u = out.u_unsaturated.cwiseMax(-cfg_.u_max).cwiseMin(cfg_.u_max);
@@ -146,6 +186,8 @@ class BalanceController {
     d.var.setZero(N);
     d.D.setZero(N, N);
     d.H.setZero(N);
+    d.Hbar.setZero(N);
+    d.var_star.setZero(N);
     (void)n;
   }
 
@@ -170,8 +212,137 @@ class BalanceController {
     reset();
   }
 
-  /// Fill d.qdd_cmd (all N entries) from d.v_ext, d.v_u_int, d.D, d.H.
+  /// Fill d.qdd_cmd (all N entries) from d.v_ext, d.v_u_int, d.D, d.H
+  /// (H^gp at a fixed x: linear in qdd*).
   virtual void commanded_acceleration(ControllerData& d) const noexcept = 0;
+
+  /// kNewton: set the fixed entries of d.qdd_cmd (qdd_u = v_u^int; PEIC:
+  /// qdd_aa = v_a^ext) and list the unknown coordinates z; returns their number.
+  virtual int row_unknowns(ControllerData& d, int* idx) const noexcept = 0;
+
+  /// |g|_inf of the unactuated rows [Dbar qdd* + Hbar + mu(q, qd, qdd*)]_u at d.qdd_cmd.
+  double row_residual_inf(const SensorReading& s, ControllerData& d) const noexcept {
+    const int n = model_.n(), m = model_.m(), N = n + m;
+    model_.model().bias(s.q, s.qd, d.Hbar);
+    fill_x(s, d.qdd_cmd, d.x);
+    double r = 0.0;
+    for (int i = 0; i < m; ++i) {
+      double g = d.Hbar[n + i] + model_.residual()->mean_channel(n + i, d.x);
+      for (int j = 0; j < N; ++j) g += d.D(n + i, j) * d.qdd_cmd[j];
+      r = std::max(r, std::abs(g));
+    }
+    return r;
+  }
+
+  static void fill_x(const SensorReading& s, const VecNd& qdd, double* x) noexcept {
+    const int N = static_cast<int>(s.q.size());
+    for (int i = 0; i < N; ++i) {
+      x[i] = s.q[i];
+      x[N + i] = s.qd[i];
+      x[2 * N + i] = qdd[i];
+    }
+  }
+
+  /// Newton solve of the unactuated rows for the unknown accelerations (file comment).
+  /// Uses d.D (Dbar(q)); writes d.qdd_cmd, d.Hbar, the gp_* fields. Allocation-free.
+  void solve_rows_newton(const SensorReading& s, ControllerData& d) noexcept {
+    const int n = model_.n(), m = model_.m(), N = n + m;
+    int idx[kMaxDof];
+    const int k = row_unknowns(d, idx);
+    model_.model().bias(s.q, s.qd, d.Hbar);
+    for (int j = 0; j < k; ++j) d.qdd_cmd[idx[j]] = d.qdd_gp[idx[j]];  // warm start: the last qdd*
+    Jet1 xj[3 * kMaxDof];
+    for (int i = 0; i < N; ++i) {
+      xj[i] = Jet1(s.q[i]);
+      xj[N + i] = Jet1(s.qd[i]);
+    }
+    // sigma_max(Dbar_{u,z}) for the singularity test (m <= 2: closed form of S = A A^T)
+    auto sym_eigs = [m](const MatNd& S, double& lmin, double& lmax) {
+      if (m == 1) {
+        lmin = lmax = S(0, 0);
+        return;
+      }
+      const double a = S(0, 0), b = S(0, 1), c = S(1, 1);
+      const double mid = 0.5 * (a + c), rad = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+      lmin = mid - rad;
+      lmax = mid + rad;
+    };
+    MatNd Dz(m, k), J(m, k), S(m, m);
+    VecNd g(m), z(k), rhs(m), w(m), znew(k);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < k; ++j) Dz(i, j) = d.D(n + i, idx[j]);
+    S.noalias() = Dz * Dz.transpose();
+    double lmin, lmax;
+    sym_eigs(S, lmin, lmax);
+    const double dz_scale = std::sqrt(std::max(lmax, 0.0));
+    bool ok = true, converged = false;
+    double g0 = -1.0, gnorm = 0.0;
+    int it = 0;
+    for (;; ++it) {
+      // g and J at the current qdd*
+      for (int i = 0; i < N; ++i) xj[2 * N + i] = Jet1(d.qdd_cmd[i]);
+      double scale = 1.0;
+      gnorm = 0.0;
+      for (int i = 0; i < m; ++i) {
+        double gi = d.Hbar[n + i], dq = 0.0;
+        for (int j = 0; j < N; ++j) {
+          gi += d.D(n + i, j) * d.qdd_cmd[j];
+          dq += std::abs(d.D(n + i, j) * d.qdd_cmd[j]);
+        }
+        for (int j = 0; j < k; ++j) {
+          xj[2 * N + idx[j]].v[0] = 1.0;
+          const Jet1 mu = model_.residual()->mean_channel(n + i, xj);
+          xj[2 * N + idx[j]].v[0] = 0.0;
+          if (j == 0) gi += mu.a;
+          J(i, j) = Dz(i, j) + mu.v[0];
+        }
+        g[i] = gi;
+        gnorm = std::max(gnorm, std::abs(gi));
+        scale = std::max(scale, 1.0 + dq + std::abs(d.Hbar[n + i]));
+      }
+      if (g0 < 0) g0 = gnorm;
+      if (!std::isfinite(gnorm) || !J.allFinite()) {
+        ok = false;
+        break;
+      }
+      if (gnorm <= cfg_.newton_tolerance * scale) {
+        converged = true;
+        break;
+      }
+      if (it >= cfg_.newton_iterations) break;
+      S.noalias() = J * J.transpose();
+      sym_eigs(S, lmin, lmax);
+      const double smin = std::sqrt(std::max(lmin, 0.0));
+      if (!(smin > cfg_.newton_singular_tol * dz_scale)) {
+        ok = false;
+        break;
+      }
+      for (int j = 0; j < k; ++j) z[j] = d.qdd_cmd[idx[j]];
+      rhs.noalias() = J * z;
+      rhs -= g;
+      if (m == 1) {
+        w[0] = rhs[0] / S(0, 0);
+      } else {
+        const double det = S(0, 0) * S(1, 1) - S(0, 1) * S(1, 0);
+        w[0] = (S(1, 1) * rhs[0] - S(0, 1) * rhs[1]) / det;
+        w[1] = (S(0, 0) * rhs[1] - S(1, 0) * rhs[0]) / det;
+      }
+      znew.noalias() = J.transpose() * w;  // min-norm solution of J z+ = J z - g
+      double step = (znew - z).cwiseAbs().maxCoeff();
+      const double f = step > cfg_.newton_max_step ? cfg_.newton_max_step / step : 1.0;
+      for (int j = 0; j < k; ++j) d.qdd_cmd[idx[j]] = z[j] + f * (znew[j] - z[j]);
+    }
+    if (ok && !converged && !(gnorm < g0)) ok = false;  // no progress at all: fall back
+    if (!ok) {
+      for (int j = 0; j < k; ++j) d.qdd_cmd[idx[j]] = d.qdd_gp[idx[j]];
+      ++d.gp_solve_failures;
+    } else if (!converged) {
+      ++d.gp_solve_unconverged;
+    }
+    d.gp_solve_ok = ok && converged;
+    d.gp_iterations = it;
+    d.gp_row_residual = ok ? gnorm : row_residual_inf(s, d);
+  }
 
   RobotModel model_;
   ControllerConfig cfg_;
@@ -193,6 +364,12 @@ class EicController final : public BalanceController {
     const VecNd w = DDt.partialPivLu().solve(rhs);
     d.qdd_cmd.head(n) = -Dua.transpose() * w;  // eq. (5), D_ua^+ = D_ua^T (D_ua D_ua^T)^-1
     d.qdd_cmd.tail(m) = d.v_u_int;
+  }
+  int row_unknowns(ControllerData& d, int* idx) const noexcept override {
+    const int n = model_.n(), m = model_.m();
+    d.qdd_cmd.tail(m) = d.v_u_int;
+    for (int j = 0; j < n; ++j) idx[j] = j;  // all of qdd_a, eq. (5)
+    return n;
   }
 };
 
@@ -227,6 +404,14 @@ class PeicController final : public BalanceController {
     const VecNd vint = -Du.partialPivLu().solve(Hun);  // eq. (25)
     for (int k = 0; k < m; ++k) d.qdd_cmd[cfg_.balance_coords[k]] = vint[k];
     d.qdd_cmd.tail(m) = d.v_u_int;
+  }
+  int row_unknowns(ControllerData& d, int* idx) const noexcept override {
+    const int n = model_.n(), m = model_.m();
+    for (int j = 0; j < n; ++j)
+      if (!is_au_[j]) d.qdd_cmd[j] = d.v_ext[j];  // q_aa: v_a^ext, eq. (25)
+    d.qdd_cmd.tail(m) = d.v_u_int;
+    for (int k = 0; k < m; ++k) idx[k] = cfg_.balance_coords[k];  // q_au, eq. (25)
+    return m;
   }
 
  private:

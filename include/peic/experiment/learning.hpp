@@ -95,6 +95,9 @@ LearningData subsample(const LearningData& d, int max_rows);
 struct LearnOptions {
   double duration_s = -1.0;  ///< collection length (<= 0: excitation.duration_s)
   std::uint64_t seed = 1;    ///< GP restarts / subset selection
+  /// Collection plant: another MJCF of the same robot (absolute path, or relative to
+  /// repo_root); empty: the config's plant.mjcf. The stabilizer runs on it too.
+  std::string plant_model;
   std::function<void(const std::string&)> log;  ///< progress (optional)
 };
 

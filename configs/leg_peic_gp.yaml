@@ -1,0 +1,75 @@
+# Three-link leg, GP-enhanced PEIC (eqs. (23)-(25)) on S^gp = leg nominal model
+# (Sec. V) + GP residual, eq. (16). q_aa = theta1 (yaw), q_au = theta2 (hip),
+# q_u = theta3 = absolute top-link angle (RobotDescription::joint_from_model).
+# The GP model is produced by
+#   peic_learn --config configs/leg_peic_gp.yaml --out models/gp/leg.gpm
+# from the excitation section below (configs/README.md, "Learning pipeline");
+# configs/leg_eic_gp.yaml uses the same model file (same nominal, same data).
+name: leg_peic_gp
+robot: leg
+controller:
+  law: peic
+  model: gp
+  nominal: leg_nominal
+  gp_model: models/gp/leg.gpm
+  balance_coords: [1]
+  bem: {max_iterations: 20, time_budget_s: 1.0e-3, limit: 1.0, derivative: neglect}
+  # The leg gains of configs/leg_peic_physical.yaml (pole analysis, configs/README.md),
+  # k = k0 + k1 Sigma on the GP variance of the channel (N^2 m^2), bounded to [min, max].
+  gains:
+    kp1: [{k0: 50, k1: 20, min: 50, max: 70}, {k0: 12.5, k1: 0, min: 12.5, max: 12.5}]
+    kd1: [{k0: 14, k1: 10, min: 14, max: 24}, {k0: 5, k1: 0, min: 5, max: 5}]
+    kp2: {k0: 800, k1: 20, min: 800, max: 820}
+    kd2: {k0: 120, k1: 10, min: 120, max: 130}
+plant:
+  urdf: models/leg/leg.urdf
+  mjcf: models/leg/leg.xml
+rate_hz: 200
+duration_s: 30
+input_limits: [5, 15]       # N m (= MJCF ctrlrange)
+balance_loss_limit: 0.8     # rad, |q3| beyond this ends the run
+trajectory:                 # theta1^d = 0.5 sin t, theta2^d = 0.4 sin 3t rad (Sec. V)
+  - terms: [{amplitude: 0.5, omega: 1.0}]
+  - terms: [{amplitude: 0.4, omega: 3.0}]
+# Ramp-in over 3 s (not the physical configs' 1 s), the same for the collection
+# (learning.cpp: the stabilizer gets this config's ramp) and for the GP runs, as
+# on the Furuta: with 1 s the collection leaves the joint range at ~0.5-1.8 s
+# even with 0.1 N m of yaw excitation (measured). Evaluation from t = 2 s.
+reference_ramp_s: 3.0
+sensors:
+  counts_per_rev: [4096, 4096, 4096]
+  velocity_cutoff_hz: 50
+  noise_std: 0.0
+  seed: 1
+excitation:
+  # The leg falls open-loop: collect on top of the physical-model PEIC.
+  # The physical PEIC tolerates very little added torque (its own u already
+  # varies by ~2 N m from step to step): with the 3 s ramp, sum-of-sines x1.0
+  # fails at 1.3 s, x0.3 at 3.5 s, hip-only x0.3 at 24 s, yaw-only x0.5 at 3.5 s;
+  # x0.2, x0.15, x0.1 and yaw-only x0.3 run the whole 30 s (measured). Used:
+  # the original sum-of-sines x0.15 (peaks ~0.1 / 0.18 N m).
+  # STATUS (measured, 30 s, BEM without deadline, after 2 s): NOT ROBUST.
+  #   peic_learn --seed 1: GP-PEIC bounded, |e1| 0.020 +- 0.013 (max 0.052),
+  #     |e2| 0.050 +- 0.036 (max 0.147) rad, max |q3| 0.10, 41 BEM failures;
+  #     GP-EIC leaves the hip range at 0.81 s.
+  #   --seed 2 / 3: GP-PEIC leaves the top joint's range at 2.2 / 1.2 s.
+  #   Models from the x0.1 / x0.2 / yaw-only x0.3 collections: GP-PEIC fails
+  #   at 0.6-4.5 s. So no leg GP test exists yet (see the engineer's report).
+  mode: closed_loop
+  stabilizer: configs/leg_peic_physical.yaml
+  duration_s: 30
+  settle_s: 0.0
+  reference_scale: 1.0
+  # Sum-of-sines torque added to the stabilizer's u [N m] (yaw, hip).
+  input:
+    - terms: [{amplitude: 0.045, omega: 2.3}, {amplitude: 0.0375, omega: 5.9, phase: 0.7}, {amplitude: 0.03, omega: 11.3, phase: 2.1}]
+    - terms: [{amplitude: 0.075, omega: 1.7, phase: 1.3}, {amplitude: 0.06, omega: 4.9, phase: 0.4}, {amplitude: 0.045, omega: 9.7, phase: 3.0}]
+  savgol_window_s: 0.1      # 21 samples at 200 Hz, cubic
+  savgol_order: 3
+  max_points: 1500
+  sparse: vfe
+  num_basis: 150
+  restarts: 1
+  max_iterations: 150
+  normalize: true
+  qdd_inputs: auto          # every channel on qdd_a (qdd_u zero weight)

@@ -1,0 +1,76 @@
+#!/usr/bin/python3
+"""Shortened reproduction of the paper's experiments (ctest label `experiment`).
+
+Runs `peic_experiment all` with shorter runs and checks the paper's orderings:
+Furuta — the GP-enhanced EIC with S^n1 beats the model-based EIC on mean |e1|
+and |e2| by at least 60 % (paper: 75 % and 65 %), S^n2 stays up; leg — PEIC is
+bounded with |e1| <= 0.05 and |e2| <= 0.1 rad after the settle time, plain EIC
+diverges (uncontrolled p_a2). Also checks the files the issue asks for.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+ARGS = None
+
+
+class Experiment(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="peic_experiment_")
+        env = dict(os.environ, PEIC_BIN_DIR=ARGS.bin)
+        r = subprocess.run(["/usr/bin/python3", os.path.join(ARGS.repo, "apps", "peic_experiment"), "all",
+                            "--out", cls.tmp, "--duration", str(ARGS.duration)], env=env, capture_output=True,
+                           text=True)
+        print(r.stdout)
+        if r.returncode != 0:
+            print(r.stderr, file=sys.stderr)
+        cls.rc = r.returncode
+        cls.results = {}
+        for robot in ("furuta", "leg"):
+            p = os.path.join(cls.tmp, robot, "results.json")
+            if os.path.exists(p):
+                with open(p) as f:
+                    cls.results[robot] = {(x["controller"], x["nominal"]): x for x in json.load(f)["runs"]}
+
+    def test_runner_succeeded_and_wrote_everything(self):
+        self.assertEqual(self.rc, 0)
+        for f in ("table_i.md", "fig3.png", "fig4.png", "furuta/results.json", "leg/results.json"):
+            self.assertTrue(os.path.exists(os.path.join(self.tmp, f)), f)
+        for robot, runs in self.results.items():
+            for run in runs.values():
+                for key in ("controller", "nominal", "mode", "rate_hz", "duration_s", "diverged", "settle_s",
+                            "e_abs_mean", "e_abs_std", "e_abs_max", "deadline_misses", "step_us", "wake_latency_us",
+                            "safe_stops"):
+                    self.assertIn(key, run)
+
+    def test_furuta_gp_eic_beats_model_based(self):
+        runs = self.results["furuta"]
+        model, n1, n2 = runs[("eic-model", "physical")], runs[("eic-gp", "n1")], runs[("eic-gp", "n2")]
+        for r in (model, n1, n2):
+            self.assertFalse(r["diverged"], f"{r['controller']}/{r['nominal']}: {r['diverge_reason']}")
+        for k in (0, 1):
+            self.assertLess(n1["e_abs_mean"][k], 0.4 * model["e_abs_mean"][k], f"|e{k + 1}|")
+            self.assertLess(n2["e_abs_mean"][k], model["e_abs_mean"][k], f"|e{k + 1}|")
+
+    def test_leg_peic_bounded_and_eic_unstable(self):
+        runs = self.results["leg"]
+        peic, eic = runs[("peic-gp", "leg")], runs[("eic-gp", "leg")]
+        self.assertFalse(peic["diverged"], peic["diverge_reason"])
+        self.assertLessEqual(peic["e_abs_max"][0], 0.05)
+        self.assertLessEqual(peic["e_abs_max"][1], 0.1)
+        self.assertTrue(eic["diverged"])
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--bin", required=True)
+    ap.add_argument("--repo", required=True)
+    ap.add_argument("--duration", type=float, default=15.0)
+    ARGS, rest = ap.parse_known_args()
+    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
