@@ -48,7 +48,7 @@ def table_i_markdown(runs):
     lines = ["Table I — tracking errors of the rotary inverted pendulum, mean ± one standard deviation (rad), "
              "t ≥ settle time; measured in simulation (this run) and on hardware (paper).", "", head,
              "|---|---|---|---|"]
-    for k, name in ((0, "|e1|"), (1, "|e2|")):
+    for k, name in ((0, "\\|e1\\|"), (1, "\\|e2\\|")):
         meas, paper = [], []
         for key in order:
             r = by.get(key)

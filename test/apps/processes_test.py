@@ -91,13 +91,16 @@ class Run:
 
 class Lockstep(unittest.TestCase):
     def test_lockstep_matches_in_process_simulation(self):
-        """Same config, same seeds: the LCM run's errors equal the in-process run's to 1e-6 rad."""
-        cfg = config("furuta_eic_physical.yaml")
+        """Furuta GP-EIC (S^n1), same inputs and seeds: the LCM run's errors equal the in-process run's to 1e-6 rad."""
+        cfg = config("furuta_eic_gp_n1.yaml")
         with tempfile.TemporaryDirectory() as tmp:
+            gp = os.path.join(tmp, "n1.gpm")
+            subprocess.run([tool("peic_learn"), "--config", cfg, "--out", gp, "--repo", ARGS.repo, "--quiet"],
+                           check=True, capture_output=True)
             inproc = os.path.join(tmp, "inproc.csv")
-            subprocess.run([tool("peic_closed_loop"), cfg, "--csv", inproc, "--duration", "10", "--bem-time-budget-ms", "0"], check=True,
-                           capture_output=True)
-            run = Run(tmp, cfg, "lockstep", 10)
+            subprocess.run([tool("peic_closed_loop"), cfg, "--csv", inproc, "--duration", "10", "--gp-model", gp,
+                            "--bem-time-budget-ms", "0"], check=True, capture_output=True)
+            run = Run(tmp, cfg, "lockstep", 10, controller_args=["--gp-model", gp])
             plant_rc, ctl_rc = run.finish()
             self.assertEqual(plant_rc, 0, run.text("plant.err"))
             self.assertEqual(ctl_rc, 0, run.text("ctl.err"))

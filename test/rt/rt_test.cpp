@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "peic/core/error.hpp"
@@ -42,23 +44,31 @@ TEST(LatestValue, ReaderSeesOnlyCompleteNewValues) {
   std::uint64_t version = 0;
   EXPECT_FALSE(box.read_newer(out, &version));  // never written
   std::atomic<bool> stop{false};
-  std::thread writer([&] {
-    for (long i = 1; i <= 200000; ++i) box.write(Sample{i, 2 * i, 3 * i});
-    stop = true;
+  std::atomic<long> last_written{0};
+  std::thread writer([&] {  // writes until the reader has seen enough
+    for (long i = 1; !stop.load(std::memory_order_relaxed); ++i) {
+      box.write(Sample{i, 2 * i, 3 * i});
+      last_written.store(i, std::memory_order_relaxed);
+    }
   });
   long last = 0, reads = 0;
-  while (!stop) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (reads < 2000 && std::chrono::steady_clock::now() < until) {
     if (box.read_newer(out, &version)) {
-      ASSERT_EQ(out.b, 2 * out.a);
+      ASSERT_EQ(out.b, 2 * out.a);  // never a torn value
       ASSERT_EQ(out.c, 3 * out.a);
-      ASSERT_GE(out.a, last);
+      ASSERT_GT(out.a, last);       // only newer values
       last = out.a;
       ++reads;
     }
   }
+  stop = true;
   writer.join();
-  ASSERT_TRUE(box.read_newer(out, &version) || out.a == 200000);
   EXPECT_GT(reads, 0);
+  // Once the writer is done, the newest value is there.
+  box.read_newer(out, &version);
+  EXPECT_EQ(out.a, last_written.load());
+  EXPECT_FALSE(box.read_newer(out, &version));  // nothing newer
 }
 
 TEST(SpscRing, FullRingDropsAndCounts) {
