@@ -256,6 +256,9 @@ int main(int argc, char** argv) {
     std::int64_t safety_since = 0;
     const std::int64_t start_ns = peic::rt::monotonic_ns();
     std::string exit_reason = "stopped by signal";
+    constexpr int kPhaseSamples = 40;
+    int phase_samples = 0;
+    std::int64_t phase_ref_ns = 0, phase_min_ns = 0;
     clock.start();
     while (!g_stop) {
       std::int64_t wake_ns, deadline_ns;
@@ -281,9 +284,21 @@ int main(int argc, char** argv) {
       ++cycles;
       if (fresh) {
         // Phase lock: the plant and this loop run at the same rate on the same
-        // clock; anchor our grid once, just after the plant's publication.
-        if (!have_state && clock_trigger && phase_lock_ns > 0)
-          clock.start_at(s.receive_ns + phase_lock_ns + ((wake_ns - s.receive_ns) / period_ns + 1) * period_ns);
+        // clock. Anchor our grid just after the plant's publications: on the
+        // first state, then again after kPhaseSamples states on the earliest
+        // arrival phase seen (the first states carry start-up delays).
+        if (clock_trigger && phase_lock_ns > 0 && phase_samples <= kPhaseSamples) {
+          if (!have_state) phase_ref_ns = s.receive_ns;
+          std::int64_t d = (s.receive_ns - phase_ref_ns) % period_ns;
+          if (d > period_ns / 2) d -= period_ns;
+          if (d < -period_ns / 2) d += period_ns;
+          phase_min_ns = std::min(phase_min_ns, d);
+          if (!have_state || phase_samples == kPhaseSamples) {
+            const std::int64_t anchor = phase_ref_ns + phase_min_ns + phase_lock_ns;
+            clock.start_at(anchor + ((wake_ns - anchor) / period_ns + 1) * period_ns);
+          }
+          ++phase_samples;
+        }
         last = s;
         have_state = true;
       } else {

@@ -95,7 +95,6 @@ struct ControllerData {
   MatNd D;                          ///< Dbar(q)
   VecNd H;                          ///< H^gp at x* = (q, qd, qdd*) (kNewton) -- what u uses
   VecNd Hbar;                       ///< Hbar(q, qd) of the nominal model
-  VecNd var_star;                   ///< GP variances at x* (logs only)
   BemStatus bem;                    ///< last BEM solve
   int gp_iterations = 0;            ///< Newton steps of this step's row solve
   double gp_row_residual = 0.0;     ///< |g|_inf of the unactuated rows at qdd* (with a GP)
@@ -154,11 +153,11 @@ class BalanceController {
     if (model_.has_residual() && cfg_.gp_solve == GpSolve::kNewton) {
       solve_rows_newton(s, d);
       // the actuated rows at the consistent x* = (q, qd, qdd*)
-      model_.evaluate(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.var_star, d.x);
+      model_.evaluate_mean(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.x);
     } else {
       commanded_acceleration(d);
       for (int pass = 1; pass < cfg_.gp_passes && model_.has_residual(); ++pass) {
-        model_.evaluate(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.var_star, d.x);  // the gains keep the first pass's variances
+        model_.evaluate_mean(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.x);  // the gains keep the first pass's variances
         commanded_acceleration(d);
       }
       if (model_.has_residual()) d.gp_row_residual = row_residual_inf(s, d);
@@ -187,7 +186,6 @@ class BalanceController {
     d.D.setZero(N, N);
     d.H.setZero(N);
     d.Hbar.setZero(N);
-    d.var_star.setZero(N);
     (void)n;
   }
 

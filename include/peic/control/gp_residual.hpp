@@ -32,6 +32,12 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
     gp::predict(model_, ws_, x_, mean, var);
   }
 
+  void predict_mean(const double* x, VecNd& mean) noexcept override {
+    for (int i = 0; i < 3 * dof_; ++i) x_[i] = x[i];
+    mean.resize(dof_);
+    gp::predict_mean(model_, ws_, x_, mean);
+  }
+
   template <class T>
   T mean_channel_t(int channel, const T* x) const {
     return gp::predict_mean_channel(model_, channel, x);

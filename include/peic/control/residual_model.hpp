@@ -19,6 +19,11 @@ class ResidualModel {
   virtual int dof() const = 0;
   /// Means mu(x) and latent variances Sigma(x) of all dof() channels, eq. (14).
   virtual void predict(const double* x, VecNd& mean, VecNd& var) noexcept = 0;
+  /// Means only (no variance work): for re-evaluations whose variances nobody uses.
+  virtual void predict_mean(const double* x, VecNd& mean) noexcept {
+    VecNd unused;
+    predict(x, mean, unused);
+  }
   /// Mean of one channel, differentiable (the BEM solve, eq. (20)).
   virtual double mean_channel(int channel, const double* x) const noexcept = 0;
   virtual Jet1 mean_channel(int channel, const Jet1* x) const noexcept = 0;

@@ -48,6 +48,23 @@ class RobotModel {
     residual_->predict(x, mean, var);
     H += mean;
   }
+  /// The same without the variances (means only), for re-evaluations at x*.
+  void evaluate_mean(const VecNd& q, const VecNd& qd, const VecNd& qdd, MatNd& D, VecNd& H,
+                     double* x) const noexcept {
+    const int N = dof();
+    model_->mass(q, D);
+    model_->bias(q, qd, H);
+    if (!residual_) return;
+    for (int i = 0; i < N; ++i) {
+      x[i] = q[i];
+      x[N + i] = qd[i];
+      x[2 * N + i] = qdd[i];
+    }
+    VecNd mean(N);
+    residual_->predict_mean(x, mean);
+    H += mean;
+  }
+
 
  private:
   const DynamicsModel* model_;
