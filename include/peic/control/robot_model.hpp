@@ -39,11 +39,7 @@ class RobotModel {
     model_->bias(q, qd, H);
     var.setZero(N);
     if (!residual_) return;
-    for (int i = 0; i < N; ++i) {
-      x[i] = q[i];
-      x[N + i] = qd[i];
-      x[2 * N + i] = qdd[i];
-    }
+    fill_input(q, qd, qdd, x);
     VecNd mean(N);
     residual_->predict(x, mean, var);
     H += mean;
@@ -55,11 +51,7 @@ class RobotModel {
     model_->mass(q, D);
     model_->bias(q, qd, H);
     if (!residual_) return;
-    for (int i = 0; i < N; ++i) {
-      x[i] = q[i];
-      x[N + i] = qd[i];
-      x[2 * N + i] = qdd[i];
-    }
+    fill_input(q, qd, qdd, x);
     VecNd mean(N);
     residual_->predict_mean(x, mean);
     H += mean;
@@ -67,6 +59,16 @@ class RobotModel {
 
 
  private:
+  /// The GP input x = (q, qd, qdd), 3 dof entries (Sec. III-A).
+  void fill_input(const VecNd& q, const VecNd& qd, const VecNd& qdd, double* x) const noexcept {
+    const int N = dof();
+    for (int i = 0; i < N; ++i) {
+      x[i] = q[i];
+      x[N + i] = qd[i];
+      x[2 * N + i] = qdd[i];
+    }
+  }
+
   const DynamicsModel* model_;
   ResidualModel* residual_;
 };
