@@ -20,6 +20,12 @@ include(PeicDependencies)   # finds every dependency, names the Debian package w
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # Off by default so binaries stay portable; on, Eigen's exp and the GP queries
 # vectorize with the host's AVX (bench/README.md has the figures).
+# Sanitizers for the hardening runs (scripts/test-sanitize), e.g. address,undefined.
+set(PEIC_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (empty: none)")
+if(PEIC_SANITIZE)
+  add_compile_options(-fsanitize=${PEIC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${PEIC_SANITIZE})
+endif()
 option(PEIC_MARCH_NATIVE "Compile the whole project with -march=native (binaries run only on this CPU type)" OFF)
 if(PEIC_MARCH_NATIVE)
   add_compile_options(-march=native)

@@ -91,8 +91,14 @@ TEST(PeriodicClock, KeepsTheGridAndSkipsOverruns) {
   EXPECT_GE(lat, 0);
   const std::int64_t p0 = clock.planned_wake_ns();
   EXPECT_NE(p0, first);
+  const std::int64_t skipped_in_first = clock.skipped_periods();  // counted when the first wake-up was late
   clock.wait_next();
-  EXPECT_EQ(clock.planned_wake_ns() - p0, 2'000'000);
+  // The next planned wake-up is one period on, or (if this thread was
+  // descheduled past it on a busy machine) a whole number of periods with the
+  // missed ones counted as skipped.
+  const std::int64_t step = clock.planned_wake_ns() - p0;
+  EXPECT_EQ(step % 2'000'000, 0);
+  EXPECT_EQ(step / 2'000'000 - 1, skipped_in_first);
   // Overrun by ~3 periods: the schedule skips ahead on the same grid.
   std::this_thread::sleep_for(std::chrono::milliseconds(7));
   clock.wait_next();
