@@ -285,15 +285,17 @@ int main(int argc, char** argv) {
       if (fresh) {
         // Phase lock: the plant and this loop run at the same rate on the same
         // clock. Anchor our grid just after the plant's publications: on the
-        // first state, then again after kPhaseSamples states on the earliest
-        // arrival phase seen (the first states carry start-up delays).
+        // first state, and again whenever one of the first kPhaseSamples
+        // states arrives earlier in the period (start-up delays make the first
+        // states late; the earliest arrival is the plant's own phase).
         if (clock_trigger && phase_lock_ns > 0 && phase_samples <= kPhaseSamples) {
           if (!have_state) phase_ref_ns = s.receive_ns;
           std::int64_t d = (s.receive_ns - phase_ref_ns) % period_ns;
           if (d > period_ns / 2) d -= period_ns;
           if (d < -period_ns / 2) d += period_ns;
+          const bool earlier = d < phase_min_ns;
           phase_min_ns = std::min(phase_min_ns, d);
-          if (!have_state || phase_samples == kPhaseSamples) {
+          if (!have_state || earlier) {
             const std::int64_t anchor = phase_ref_ns + phase_min_ns + phase_lock_ns;
             clock.start_at(anchor + ((wake_ns - anchor) / period_ns + 1) * period_ns);
           }

@@ -22,6 +22,7 @@
 #include "peic/lcm/transport.hpp"
 #include "peic/rt/histogram.hpp"
 #include "peic/rt/periodic_clock.hpp"
+#include "peic/rt/realtime.hpp"
 #include "peic/sim/plant.hpp"
 #include "peic/sim/sensors.hpp"
 
@@ -34,6 +35,7 @@ const char* kUsage =
     "  --plant-model FILE    another MJCF of the same robot (default: the config's plant.mjcf)\n"
     "  --lockstep            advance one period only when the command answering the last state came (default)\n"
     "  --realtime            physics paced by the wall clock, state published every period regardless\n"
+    "  --rt-policy POLICY    --realtime: ignore | preferred (default: SCHED_FIFO 70 if permitted) | required\n"
     "  --duration S          plant time to run (default: the config's duration_s)\n"
     "  --watchdog-ms MS      no fresh command for this long -> input zero, flagged (default 20; lockstep 1000)\n"
     "  --exit-after-silence S  lockstep: exit 3 when no command came for this long (default 5)\n"
@@ -63,7 +65,7 @@ struct TruthRow {
 int main(int argc, char** argv) {
   peic::cli::Args args(argc, argv, kUsage);
   args.allow({"config", "plant-model", "lockstep", "realtime", "duration", "watchdog-ms", "exit-after-silence",
-              "lcm-url", "state-channel", "command-channel", "sender-id", "controller-id", "truth-csv", "repo", "summary", "balance-limit", "inject-nan-at"});
+              "lcm-url", "state-channel", "command-channel", "sender-id", "controller-id", "truth-csv", "repo", "summary", "balance-limit", "inject-nan-at", "rt-policy"});
   if (args.has("lockstep") && args.has("realtime")) args.fail("--lockstep and --realtime exclude each other");
   const bool realtime = args.has("realtime");
   const std::string repo = peic::cli::data_root(args);
@@ -168,6 +170,14 @@ int main(int argc, char** argv) {
       }
     };
 
+    if (realtime) {  // the simulated hardware keeps its own pace, as a real robot's firmware would
+      peic::rt::RealtimeOptions ro;
+      ro.policy = peic::rt::parse_realtime_policy(args.str("rt-policy", "preferred"));
+      ro.fifo_priority = 70;
+      const peic::rt::RealtimeStatus rs = peic::rt::configure_realtime(ro);
+      std::fprintf(stderr, "peic_plant: %s\n", rs.message.c_str());
+      if (!rs.ok) return 1;
+    }
     std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
                  cfg.robot.c_str(), realtime ? "realtime" : "lockstep", N, cfg.rate_hz, substeps, plant.timestep(),
                  static_cast<long long>(periods));
