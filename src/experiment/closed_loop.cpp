@@ -100,22 +100,17 @@ RunOptions run_options(const ExperimentConfig& cfg) {
   return opt;
 }
 
-RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
-                       const RunOptions& opt) {
-  const int N = plant.dof(), n = plant.num_inputs(), m = N - n;
-  check_joint_from_model(opt.joint_from_model, N, n, "run_closed_loop");
-  // theta = J q: the plant and the sensors live on the joints, the rest on q
-  const bool mapped = !is_identity_map(opt.joint_from_model);
-  const Eigen::MatrixXd Jinv = mapped ? inverse_map(opt.joint_from_model) : Eigen::MatrixXd();
-  auto to_model = [&](const Eigen::VectorXd& th) -> Eigen::VectorXd { return mapped ? Eigen::VectorXd(Jinv * th) : th; };
-  const double T = 1.0 / opt.rate_hz;
+int substeps_per_period(const sim::MujocoPlant& plant, double rate_hz, const std::string& who) {
+  const double T = 1.0 / rate_hz;
   const int substeps = static_cast<int>(std::lround(T / plant.timestep()));
   if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
-    throw Error("run_closed_loop: the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
+    throw Error(who + ": the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
                 std::to_string(plant.timestep()) + " s");
-  if (sensors.size() != N) throw Error("run_closed_loop: sensor model size does not match the plant");
-  const int K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
+  return substeps;
+}
 
+RunLog make_run_log(int n, int m, int K) {
+  const int N = n + m;
   RunLog log;
   log.n = n;
   log.m = m;
@@ -127,6 +122,22 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
   log.qe.setZero(K, m);
   log.bem_ok.setZero(K);
   log.saturated.setZero(K);
+  return log;
+}
+
+RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
+                       const RunOptions& opt) {
+  const int N = plant.dof(), n = plant.num_inputs(), m = N - n;
+  check_joint_from_model(opt.joint_from_model, N, n, "run_closed_loop");
+  // theta = J q: the plant and the sensors live on the joints, the rest on q
+  const bool mapped = !is_identity_map(opt.joint_from_model);
+  const Eigen::MatrixXd Jinv = mapped ? inverse_map(opt.joint_from_model) : Eigen::MatrixXd();
+  auto to_model = [&](const Eigen::VectorXd& th) -> Eigen::VectorXd { return mapped ? Eigen::VectorXd(Jinv * th) : th; };
+  const double T = 1.0 / opt.rate_hz;
+  const int substeps = substeps_per_period(plant, opt.rate_hz, "run_closed_loop");
+  if (sensors.size() != N) throw Error("run_closed_loop: sensor model size does not match the plant");
+  const int K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
+  RunLog log = make_run_log(n, m, K);
 
   Eigen::VectorXd q0 = opt.q0.size() == N ? opt.q0 : Eigen::VectorXd::Zero(N);
   plant.reset(mapped ? Eigen::VectorXd(opt.joint_from_model * q0) : q0);

@@ -157,21 +157,9 @@ RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const R
   const Eigen::MatrixXd Jinv = mapped ? inverse_map(opt.joint_from_model) : Eigen::MatrixXd();
   auto to_model = [&](const Eigen::VectorXd& th) -> Eigen::VectorXd { return mapped ? Eigen::VectorXd(Jinv * th) : th; };
   const double T = 1.0 / opt.rate_hz;
-  const int substeps = static_cast<int>(std::lround(T / plant.timestep()));
-  if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
-    throw Error("open-loop excitation: the control period is not a multiple of the MJCF timestep");
+  const int substeps = substeps_per_period(plant, opt.rate_hz, "open-loop excitation");
   const int K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
-  RunLog log;
-  log.n = n;
-  log.m = m;
-  log.t.resize(K);
-  for (Eigen::MatrixXd* M : {&log.q_true, &log.qd_true, &log.qdd_true, &log.q_meas, &log.qd_meas, &log.var})
-    M->setZero(K, N);
-  log.qa_ref.setZero(K, n);
-  log.u.setZero(K, n);
-  log.qe.setZero(K, m);
-  log.bem_ok.setZero(K);
-  log.saturated.setZero(K);
+  RunLog log = make_run_log(n, m, K);
   const Eigen::VectorXd q0 = opt.q0.size() == N ? opt.q0 : Eigen::VectorXd::Zero(N);
   plant.reset(mapped ? Eigen::VectorXd(opt.joint_from_model * q0) : q0);
   sensors.reset(plant.q());

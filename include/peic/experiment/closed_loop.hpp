@@ -104,6 +104,12 @@ struct RunLog {
   long bem_failures = 0, bem_timeouts = 0, saturations = 0;
 };
 
+/// Physics substeps per control period; throws peic::Error (naming `who`)
+/// unless the period is a whole multiple of the MJCF timestep.
+int substeps_per_period(const sim::MujocoPlant& plant, double rate_hz, const std::string& who);
+/// An empty log for K steps of n actuated and m unactuated coordinates.
+RunLog make_run_log(int n, int m, int K);
+
 /// Runs the loop; the plant is reset to q0 at rest. The sensor model works on
 /// the joints (quantization of joint angles), the controller gets q = J^-1
 /// theta_meas, qd = J^-1 thetad_meas; u goes unchanged to the actuated joints.
