@@ -50,7 +50,7 @@ const char* kUsage =
     "  --grace-s S            a safety reaction lasting longer than S -> exit 3 (default 0.25)\n"
     "  --wait-first-s S       exit 3 when no state came within S at start (default 10)\n"
     "  --velocity-limit V     |qd| beyond V rad/s is an out-of-range reading (default 100)\n"
-    "  --lcm-url URL          (default udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --lcm-url URL          (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152)\n"
     "  --state-channel NAME   (default PEIC_STATE)  --command-channel NAME (default PEIC_COMMAND)\n"
     "  --status-channel NAME  telemetry (default PEIC_STATUS)  --status-every K  publish every K-th step (default 4)\n"
     "  --sender-id N          this controller's id (default 2)  --plant-id N  accept states only from N (default 1)\n"

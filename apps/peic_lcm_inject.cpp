@@ -25,7 +25,7 @@ const char* kUsage =
     "  --sender-id N   sender id in the messages (default 1)\n"
     "  --sequence N    first sequence number (default 0)\n"
     "  --seed N        random seed (default 1)\n"
-    "  --lcm-url URL   (default udpm://239.255.76.67:7667?ttl=0)\n";
+    "  --lcm-url URL   (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152)\n";
 }  // namespace
 
 int main(int argc, char** argv) {

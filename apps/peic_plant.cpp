@@ -39,7 +39,7 @@ const char* kUsage =
     "  --duration S          plant time to run (default: the config's duration_s)\n"
     "  --watchdog-ms MS      no fresh command for this long -> input zero, flagged (default 20; lockstep 1000)\n"
     "  --exit-after-silence S  lockstep: exit 3 when no command came for this long (default 5)\n"
-    "  --lcm-url URL         (default udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --lcm-url URL         (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152)\n"
     "  --state-channel NAME  (default PEIC_STATE)   --command-channel NAME (default PEIC_COMMAND)\n"
     "  --sender-id N         this plant's id in its states (default 1)\n"
     "  --controller-id N     accept commands only from this sender (default: any)\n"

@@ -44,17 +44,14 @@ class Run:
     def __init__(self, tmp, cfg, mode, duration, plant_args=(), controller_args=()):
         sys.path.insert(0, os.path.join(ARGS.repo, "apps"))
         self.tmp = tmp
-        import socket
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.bind(("", 0))
-        port = s.getsockname()[1]
-        s.close()
-        self.url = f"udpm://239.255.76.67:{port}?ttl=0"
+        import peic_lcm_procs as procs
+        port = procs.free_port()
+        self.url = procs.url(port)
         self.files = {k: os.path.join(tmp, k) for k in
                       ("ctl.csv", "ctl.json", "truth.csv", "plant.json", "log.lcm", "ctl.err", "plant.err")}
-        self.logger = subprocess.Popen(["lcm-logger", f"--lcm-url={self.url}", "--flush-interval=10", "-f",
-                                        self.files["log.lcm"]], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        self.wait_for_logger(port)
+        self.logger = subprocess.Popen(procs.logger_command(self.url, self.files["log.lcm"]),
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        procs.wait_for_logger(self.logger, self.files["log.lcm"], port)
         self.ctl_err = open(self.files["ctl.err"], "w")
         self.plant_err = open(self.files["plant.err"], "w")
         self.ctl = subprocess.Popen([tool("peic_controller"), "--config", cfg, "--lcm-url", self.url,
@@ -62,46 +59,11 @@ class Run:
                                      "--realtime", "preferred" if mode == "realtime" else "ignore",
                                      "--log-csv", self.files["ctl.csv"], "--results", self.files["ctl.json"]]
                                     + list(controller_args), stderr=self.ctl_err, stdout=self.ctl_err)
-        self.wait_for_controller()
+        procs.wait_for_controller(self.ctl, self.files["ctl.err"])
         self.plant = subprocess.Popen([tool("peic_plant"), "--config", cfg, "--lcm-url", self.url, f"--{mode}",
                                        "--duration", str(duration), "--truth-csv", self.files["truth.csv"],
                                        "--summary", self.files["plant.json"]] + list(plant_args),
                                       stderr=self.plant_err, stdout=self.plant_err)
-
-    def wait_for_logger(self, port, timeout=20.0):
-        """Publishes PEIC_PROBE (an LCM small message, by hand) until lcm-logger has written one:
-        a loaded machine can take a while to start it, and a late logger misses the first states."""
-        import socket
-        import struct
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
-        deadline = time.monotonic() + timeout
-        seq = 0
-        try:
-            while time.monotonic() < deadline:
-                s.sendto(struct.pack(">II", 0x4C433032, seq) + b"PEIC_PROBE\0", ("239.255.76.67", port))
-                seq += 1
-                time.sleep(0.02)
-                if os.path.exists(self.files["log.lcm"]) and os.path.getsize(self.files["log.lcm"]) > 0:
-                    return
-                if self.logger.poll() is not None:
-                    raise RuntimeError(f"lcm-logger exited with {self.logger.returncode}")
-        finally:
-            s.close()
-        raise RuntimeError(f"lcm-logger recorded nothing on {self.url} within {timeout} s")
-
-    def wait_for_controller(self, timeout=20.0):
-        """The controller prints its law line once subscribed and about to loop."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.ctl_err.flush()
-            if ", trigger " in self.text("ctl.err"):
-                return
-            if self.ctl.poll() is not None:
-                return  # the test sees its exit code and stderr
-            time.sleep(0.01)
-        raise RuntimeError("peic_controller did not start within %g s: %s" % (timeout, self.text("ctl.err")))
 
     def finish(self, stop_controller=True):
         plant_rc = self.plant.wait(timeout=120)

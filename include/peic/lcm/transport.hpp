@@ -24,7 +24,9 @@ class ReceiveBuffer;
 namespace peic::lcm {
 
 /// peic's default LCM URL: UDP multicast that never leaves the machine.
-inline constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
+// 2 MB receive buffer: a descheduled receiver otherwise drops packets at
+// Linux's 208 KB default (net.core.rmem_max caps it).
+inline constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152";
 inline constexpr int kMaxJoints = 16;
 
 /// A robot state as the real-time side reads it (trivially copyable).
