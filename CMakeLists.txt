@@ -18,14 +18,25 @@ include(GNUInstallDirs)
 include(PeicDependencies)   # finds every dependency, names the Debian package when one is missing
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
-# Off by default so binaries stay portable; on, Eigen's exp and the GP queries
-# vectorize with the host's AVX (bench/README.md has the figures).
 # Sanitizers for the hardening runs (scripts/test-sanitize), e.g. address,undefined.
 set(PEIC_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (empty: none)")
 if(PEIC_SANITIZE)
   add_compile_options(-fsanitize=${PEIC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${PEIC_SANITIZE})
 endif()
+# libFuzzer targets (test/fuzz/, scripts/fuzz): clang only; instruments the whole
+# build with ASan+UBSan and libFuzzer's coverage (the fuzz_* binaries link -fsanitize=fuzzer).
+option(PEIC_FUZZ "Build the libFuzzer targets fuzz_* (needs clang)" OFF)
+if(PEIC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PEIC_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ "
+                        "-DCMAKE_C_COMPILER=clang (Debian package clang), or run scripts/fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# Off by default so binaries stay portable; on, Eigen's exp and the GP queries
+# vectorize with the host's AVX (bench/README.md has the figures).
 option(PEIC_MARCH_NATIVE "Compile the whole project with -march=native (binaries run only on this CPU type)" OFF)
 if(PEIC_MARCH_NATIVE)
   add_compile_options(-march=native)

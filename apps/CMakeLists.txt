@@ -37,4 +37,6 @@ peic_app(peic_learn SOURCES peic_learn.cpp LIBS peic_cli peic_experiment_lib)
 # LCM tools: decode a recorded log with peic's types; put bad traffic on a channel (robustness tests).
 peic_app(peic_lcm_log SOURCES peic_lcm_log.cpp LIBS peic_cli peic::lcm)
 peic_app(peic_lcm_inject SOURCES peic_lcm_inject.cpp LIBS peic_cli peic::lcm)
+# Faults between plant and controller: drop, delay, duplicate, reorder, corrupt (robustness tests).
+peic_app(peic_lcm_fault_proxy SOURCES peic_lcm_fault_proxy.cpp LIBS peic_cli peic::lcm)
 install(FILES peic_figures.py peic_lcm_procs.py DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -56,6 +56,7 @@ const char* kUsage =
     "  --sender-id N          this controller's id (default 2)  --plant-id N  accept states only from N (default 1)\n"
     "  --log-csv FILE         one row per step (written by the logger thread)\n"
     "  --results FILE         JSON summary: latencies, deadline misses, safety reactions\n"
+    "  --progress-s S         every S seconds a progress line on stderr (cycles, misses, safe stops, max |q_u|)\n"
     "  --repo DIR             where the config's relative paths start (default: the source tree)\n"
     "Exit status: 0 stopped by SIGINT/SIGTERM, 1 setup error, 2 usage, 3 safety exit (reason on stderr).\n";
 
@@ -96,7 +97,8 @@ int main(int argc, char** argv) {
   peic::cli::Args args(argc, argv, kUsage);
   args.allow({"config", "trigger", "realtime", "priority", "cpu", "stale-periods", "stale-ms", "grace-s", "wait-first-s",
               "velocity-limit", "lcm-url", "state-channel", "command-channel", "status-channel", "status-every",
-              "sender-id", "plant-id", "log-csv", "results", "repo", "phase-lock-us", "gp-model", "bem-time-budget-ms"});
+              "sender-id", "plant-id", "log-csv", "results", "repo", "phase-lock-us", "gp-model", "bem-time-budget-ms",
+              "progress-s"});
   const std::string trigger = args.str("trigger", "clock");
   if (trigger != "clock" && trigger != "state") args.fail("--trigger must be clock or state");
   const bool clock_trigger = trigger == "clock";
@@ -155,6 +157,8 @@ int main(int argc, char** argv) {
       std::fprintf(csv, ",saturated,bem_ok,safety,step_us,wake_us,age_us\n");
     }
 
+    const std::int64_t progress_ns = static_cast<std::int64_t>(args.num("progress-s", 0.0) * 1e9);
+    if (progress_ns < 0) args.fail("--progress-s must be >= 0");
     // Logger thread: CSV rows and telemetry messages, off the real-time path.
     auto ring = std::make_unique<peic::rt::SpscRing<CycleRecord, 8192>>();
     std::atomic<bool> logger_run{true};
@@ -163,8 +167,17 @@ int main(int argc, char** argv) {
       st.sender_id = static_cast<std::int32_t>(args.integer("sender-id", 2));
       CycleRecord r;
       long count = 0;
+      std::int64_t next_progress = peic::rt::monotonic_ns() + progress_ns;
+      double max_qu = 0.0;
       auto drain = [&] {
         while (ring->pop(r)) {
+          for (int i = n; i < N; ++i) max_qu = std::max(max_qu, std::abs(r.q[i]));
+          if (progress_ns > 0 && peic::rt::monotonic_ns() >= next_progress) {
+            next_progress += progress_ns;
+            std::fprintf(stderr, "peic_controller: progress: %ld cycles, %lld deadline misses, %lld safe stops, max |q_u| %.4f\n",
+                         count, static_cast<long long>(r.deadline_misses), static_cast<long long>(r.safe_stops), max_qu);
+            max_qu = 0.0;
+          }
           if (csv && r.stepped) {
             std::fprintf(csv, "%.9f,%lld", r.utime * 1e-6, static_cast<long long>(r.sequence));
             for (int i = 0; i < N; ++i) std::fprintf(csv, ",%.17g", r.q[i]);
@@ -445,10 +458,11 @@ int main(int argc, char** argv) {
       std::fprintf(f, "  \"bem_failures\": %ld,\n  \"bem_timeouts\": %ld,\n  \"saturations\": %ld,\n", d.bem_failures,
                    d.bem_timeouts, d.saturations);
       const auto& c = states.counters();
-      std::fprintf(f, "  \"states\": {\"accepted\": %llu, \"malformed\": %llu, \"non_finite\": %llu, \"other_sender\": %llu, \"out_of_order\": %llu},\n",
+      std::fprintf(f, "  \"states\": {\"accepted\": %llu, \"malformed\": %llu, \"non_finite\": %llu, \"other_sender\": %llu, \"out_of_order\": %llu, \"resyncs\": %llu},\n",
                    static_cast<unsigned long long>(c.accepted.load()), static_cast<unsigned long long>(c.malformed.load()),
                    static_cast<unsigned long long>(c.non_finite.load()), static_cast<unsigned long long>(c.other_sender.load()),
-                   static_cast<unsigned long long>(c.out_of_order.load()));
+                   static_cast<unsigned long long>(c.out_of_order.load()),
+                   static_cast<unsigned long long>(c.resyncs.load()));
       std::fprintf(f, "  \"telemetry_dropped\": %llu,\n", static_cast<unsigned long long>(ring->dropped()));
       json_percentiles(f, "step_us", step_hist, true);
       json_percentiles(f, "wake_latency_us", wake_hist, true);

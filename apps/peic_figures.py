@@ -114,11 +114,13 @@ def add_error_bounds(out_dir, runs, kappa=3.0, settle_s=2.0):
     """Estimated ultimate bound of the external error, Lemma 1 / Fig. 4(f).
 
     Per actuated coordinate i the external loop is e'' = -kp e - kd e' + o,
-    eq. (26), with |o| <= kappa sqrt(max Sigma_a,i) / Dbar_ii (Lemma 1, eq. (18),
-    kappa = 3 standing in for the RKHS-norm term; Dbar_ii = 0.15 for the leg
-    nominal). With P from A^T P + P A = -I, V = e^T P e decreases outside
-    ||e|| <= r = 2 ||P|| o_max, so e ends in {e^T P e <= lambda_max(P) r^2};
-    its extent in position and rate are the two bounds drawn in Fig. 4(f).
+    eq. (26), with |o| <= o_max = kappa sqrt(max Sigma_a,i) / Dbar_ii (Lemma 1,
+    eq. (18), kappa = 3 standing in for the RKHS-norm term; Dbar_ii = 0.15 for
+    the leg nominal; max over the run after settling). For a stable linear loop
+    driven by any |o| <= o_max the tight worst-case bounds are
+    |e| <= o_max ||h||_1 and |e'| <= o_max ||h'||_1, h the impulse response
+    from o to e (the L1 norms integrated numerically); the two coordinates
+    combine in quadrature into the ellipse drawn in Fig. 4(f).
     """
     import numpy as np
     for r in runs:
@@ -134,16 +136,16 @@ def add_error_bounds(out_dir, runs, kappa=3.0, settle_s=2.0):
             kp, kd = r["gains"]["kp1"][i]["k0"], r["gains"]["kd1"][i]["k0"]
             sig = max(np.array(c[f"var{i + 1}"])[keep].max(initial=0.0), 0.0)
             o = kappa * math.sqrt(sig) / 0.15
+            # impulse response of e'' + kd e' + kp e = delta: x' = A x, x(0) = (0, 1)
             A = np.array([[0.0, 1.0], [-kp, -kd]])
-            M = np.kron(np.eye(2), A.T) + np.kron(A.T, np.eye(2))
-            P = np.linalg.solve(M, -np.eye(2).reshape(-1)).reshape(2, 2)
-            P = 0.5 * (P + P.T)
-            lmax = np.linalg.eigvalsh(P).max()
-            rad = 2 * np.linalg.norm(P, 2) * o
-            level = lmax * rad ** 2
-            Pinv = np.linalg.inv(P)
-            e2 += level * Pinv[0, 0]
-            ed2 += level * Pinv[1, 1]
+            w, V = np.linalg.eig(A)
+            T = 40.0 / min(abs(w.real))
+            ts = np.linspace(0.0, T, 200001)
+            x0 = np.linalg.solve(V, np.array([0.0, 1.0]))
+            h = np.real((V[:, None, :] * (x0 * np.exp(np.outer(ts, w)))[None, :, :]).sum(axis=2))
+            dt = ts[1] - ts[0]
+            e2 += (o * np.abs(h[0]).sum() * dt) ** 2
+            ed2 += (o * np.abs(h[1]).sum() * dt) ** 2
         r["error_bound"] = {"e": math.sqrt(e2), "edot": math.sqrt(ed2), "kappa": kappa,
                             "source": f"Lemma 1, kappa = {kappa:g}, GP variance"}
 

@@ -274,11 +274,12 @@ int main(int argc, char** argv) {
                    periods_run * T, diverged ? "true" : "false", diverge_time, diverge_reason.c_str());
       std::fprintf(f, "  \"commands_applied\": %lld,\n  \"watchdog_periods\": %lld,\n", static_cast<long long>(commands_applied),
                    static_cast<long long>(watchdog_periods));
-      std::fprintf(f, "  \"commands\": {\"malformed\": %llu, \"non_finite\": %llu, \"other_sender\": %llu, \"out_of_order\": %llu},\n",
+      std::fprintf(f, "  \"commands\": {\"malformed\": %llu, \"non_finite\": %llu, \"other_sender\": %llu, \"out_of_order\": %llu, \"resyncs\": %llu},\n",
                    static_cast<unsigned long long>(commands.counters().malformed.load()),
                    static_cast<unsigned long long>(commands.counters().non_finite.load()),
                    static_cast<unsigned long long>(commands.counters().other_sender.load()),
-                   static_cast<unsigned long long>(commands.counters().out_of_order.load()));
+                   static_cast<unsigned long long>(commands.counters().out_of_order.load()),
+                   static_cast<unsigned long long>(commands.counters().resyncs.load()));
       std::fprintf(f, "  \"round_trip_us\": {\"count\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f},\n",
                    static_cast<unsigned long long>(round_trip.count()), round_trip.percentile(0.5), round_trip.percentile(0.99),
                    round_trip.percentile(0.999), round_trip.max());

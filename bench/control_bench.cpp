@@ -6,8 +6,8 @@
 //   BM_BemSolve/<robot>: the Ceres TinySolver BEM solve alone, eq. (20), with the inputs
 //     (q, qd, v^ext) and the warm start (the previous step's estimate) each replayed step
 //     had in the loop; the config's iteration and wall-time budget.
-//       furuta    : S^gp of furuta_eic_gp (GP mean with Jets, M = 256)
-//       leg       : S^gp of leg_peic_gp   (GP mean with Jets, M = 256)
+//       furuta    : S^gp of furuta_eic_gp (GP mean + analytic q_u gradient, M = 256)
+//       leg       : S^gp of leg_peic_gp   (GP mean + analytic q_u gradient, M = 256)
 //       leg_model : the physical model of leg_eic_model
 // Each call is timed on its own (steady_clock, ~20 ns included); counters: p50_us, p99_us,
 // p999_us, max_us over the 200000 calls, allocs_per_call (heap allocations in the timed

@@ -27,12 +27,14 @@ struct CaseSpec {
   const char* stabilizer;  // physical-model controller recording the GP data and the fallback replay
   bool to_gp = false;      // turn the config's controller into S^gp with `nominal`
   const char* nominal = "";
+  const char* gp_config = "";  // to_gp: the robot's GP config, whose BEM-derivative setting is used
 };
 
 const std::map<std::string, CaseSpec>& specs() {
   static const std::map<std::string, CaseSpec> s = {
       {"furuta_eic_gp", {"configs/furuta_eic_gp_n1.yaml", "configs/furuta_eic_physical.yaml", false, ""}},
-      {"leg_peic_gp", {"configs/leg_peic_physical.yaml", "configs/leg_peic_physical.yaml", true, "leg_nominal"}},
+      {"leg_peic_gp", {"configs/leg_peic_physical.yaml", "configs/leg_peic_physical.yaml", true, "leg_nominal",
+                       "configs/leg_peic_gp.yaml"}},
       {"leg_eic_model", {"configs/leg_eic_physical.yaml", "configs/leg_peic_physical.yaml", false, ""}},
   };
   return s;
@@ -149,6 +151,8 @@ std::unique_ptr<ControlFixture> build(const std::string& name) {
     f->cfg.model = ControllerModelKind::kGp;
     f->cfg.nominal = spec.nominal;
     f->cfg.name = name;
+    // the BEM-derivative setting of the robot's GP config (leg: reference, one more BEM solve per step)
+    f->cfg.bem_derivative = load_experiment_config(ExperimentConfig::resolve(repo_root(), spec.gp_config)).bem_derivative;
   }
   const ExperimentConfig stab = load_experiment_config(ExperimentConfig::resolve(repo_root(), spec.stabilizer));
   experiment::RunLog stab_log;

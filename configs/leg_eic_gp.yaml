@@ -14,7 +14,7 @@ controller:
   model: gp
   nominal: leg_nominal
   gp_model: models/gp/leg.gpm
-  bem: {max_iterations: 20, time_budget_s: 1.0e-3, limit: 1.0, derivative: neglect}
+  bem: {max_iterations: 20, time_budget_s: 1.0e-3, limit: 1.0, derivative: reference}
   # The leg gains of configs/leg_peic_physical.yaml (pole analysis, configs/README.md),
   # k = k0 + k1 Sigma on the GP variance of the channel (N^2 m^2), bounded to [min, max].
   gains:
@@ -38,7 +38,7 @@ trajectory:                 # theta1^d = 0.5 sin t, theta2^d = 0.4 sin 3t rad (S
 # even with 0.1 N m of yaw excitation (measured). Evaluation from t = 2 s.
 reference_ramp_s: 3.0
 sensors:
-  counts_per_rev: [4096, 4096, 4096]
+  counts_per_rev: [16384, 16384, 16384]   # 14-bit, as configs/leg_peic_physical.yaml
   velocity_cutoff_hz: 50
   noise_std: 0.0
   seed: 1

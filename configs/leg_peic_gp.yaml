@@ -13,7 +13,9 @@ controller:
   nominal: leg_nominal
   gp_model: models/gp/leg.gpm
   balance_coords: [1]
-  bem: {max_iterations: 20, time_budget_s: 1.0e-3, limit: 1.0, derivative: neglect}
+  # derivative: reference -- qdot_u^e, qddot_u^e of eq. (21) from the BEM along the
+  # reference (feedforward; configs/README.md): |e2| halves against neglect.
+  bem: {max_iterations: 20, time_budget_s: 1.0e-3, limit: 1.0, derivative: reference}
   # The leg gains of configs/leg_peic_physical.yaml (pole analysis, configs/README.md),
   # k = k0 + k1 Sigma on the GP variance of the channel (N^2 m^2), bounded to [min, max].
   gains:
@@ -37,7 +39,7 @@ trajectory:                 # theta1^d = 0.5 sin t, theta2^d = 0.4 sin 3t rad (S
 # even with 0.1 N m of yaw excitation (measured). Evaluation from t = 2 s.
 reference_ramp_s: 3.0
 sensors:
-  counts_per_rev: [4096, 4096, 4096]
+  counts_per_rev: [16384, 16384, 16384]   # 14-bit, as configs/leg_peic_physical.yaml
   velocity_cutoff_hz: 50
   noise_std: 0.0
   seed: 1
@@ -48,13 +50,9 @@ excitation:
   # fails at 1.3 s, x0.3 at 3.5 s, hip-only x0.3 at 24 s, yaw-only x0.5 at 3.5 s;
   # x0.2, x0.15, x0.1 and yaw-only x0.3 run the whole 30 s (measured). Used:
   # the original sum-of-sines x0.15 (peaks ~0.1 / 0.18 N m).
-  # STATUS (measured, 30 s, BEM without deadline, after 2 s): NOT ROBUST.
-  #   peic_learn --seed 1: GP-PEIC bounded, |e1| 0.020 +- 0.013 (max 0.052),
-  #     |e2| 0.050 +- 0.036 (max 0.147) rad, max |q3| 0.10, 41 BEM failures;
-  #     GP-EIC leaves the hip range at 0.81 s.
-  #   --seed 2 / 3: GP-PEIC leaves the top joint's range at 2.2 / 1.2 s.
-  #   Models from the x0.1 / x0.2 / yaw-only x0.3 collections: GP-PEIC fails
-  #   at 0.6-4.5 s. So no leg GP test exists yet (see the engineer's report).
+  # Measured (30 s, BEM without deadline, after 2 s; configs/README.md, "Leg:
+  # sensors and BEM derivatives"): GP-PEIC bounded for peic_learn --seed 1..6,
+  # |e1| 0.003 (max <= 0.014), |e2| 0.024-0.034 (max 0.066-0.094) rad.
   mode: closed_loop
   stabilizer: configs/leg_peic_physical.yaml
   duration_s: 30

@@ -33,7 +33,7 @@ trajectory:                 # theta1^d = 0.5 sin t, theta2^d = 0.4 sin 3t rad (S
 # the same for every controller; evaluation starts at t = 2 s.
 reference_ramp_s: 1.0
 sensors:
-  counts_per_rev: [4096, 4096, 4096]   # chosen: 1024-line quadrature encoders
+  counts_per_rev: [16384, 16384, 16384]   # chosen: 14-bit (see configs/README.md, "Leg sensors")
   velocity_cutoff_hz: 50
   noise_std: 0.0
   seed: 1

@@ -21,7 +21,8 @@ class Reader {
   void check_keys(const YAML::Node& n, const std::string& where, const std::set<std::string>& allowed) const {
     if (!n.IsMap()) fail(where, "expected a map");
     for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) fail(where, "a key is a list or a map (expected plain key: value entries)");
+      const std::string k = as<std::string>(kv.first, where, "a plain key");
       if (!allowed.count(k)) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
@@ -57,6 +58,11 @@ class Reader {
   long integer(const YAML::Node& n, const std::string& key) const {
     if (!n.IsScalar()) fail(key, "expected an integer");
     return as<long>(n, key, "an integer");
+  }
+  int int32(const YAML::Node& n, const std::string& key) const {
+    const long v = integer(n, key);
+    if (v < -2147483647L || v > 2147483647L) fail(key, "integer out of range (|value| < 2^31)");
+    return static_cast<int>(v);
   }
   std::vector<double> numbers(const YAML::Node& n, const std::string& key) const {
     if (!n.IsSequence()) fail(key, "expected a list of numbers");
@@ -155,12 +161,29 @@ control::ControllerConfig ExperimentConfig::controller_config() const {
   c.bem = bem;
   c.bem_derivative = bem_derivative;
   c.bem_derivative_cutoff_hz = bem_derivative_cutoff_hz;
+  c.bem_filter_hz = bem_filter_hz;
   c.rate_hz = rate_hz;
   c.balance_coords = balance_coords;
   return c;
 }
 
+namespace {
+ExperimentConfig load_checked(const std::string& path);
+}  // namespace
+
 ExperimentConfig load_experiment_config(const std::string& path) {
+  // Every yaml-cpp exception not already turned into a message naming the key
+  // (a node of an unexpected kind somewhere) still becomes a FileError.
+  try {
+    return load_checked(path);
+  } catch (const YAML::Exception& e) {
+    throw FileError(path, std::string("unexpected YAML structure (") + e.what() +
+                              "); see configs/README.md for the schema");
+  }
+}
+
+namespace {
+ExperimentConfig load_checked(const std::string& path) {
   Reader r(path);
   YAML::Node root;
   try {
@@ -196,7 +219,11 @@ ExperimentConfig load_experiment_config(const std::string& path) {
   if (c.model == ControllerModelKind::kGp) c.gp_model = r.str(r.need(ctl, "controller", "gp_model"), "controller.gp_model");
   if (c.law == control::ControlLaw::kPeic) {
     const YAML::Node bc = r.need(ctl, "controller", "balance_coords");
-    for (double v : r.numbers(bc, "controller.balance_coords")) c.balance_coords.push_back(int(v));
+    for (double v : r.numbers(bc, "controller.balance_coords")) {
+      if (!(v >= 0 && v < n) || v != static_cast<double>(static_cast<int>(v)))  // also NaN / huge: no UB cast
+        r.fail("controller.balance_coords", "expected an integer index in [0, n), got " + std::to_string(v));
+      c.balance_coords.push_back(static_cast<int>(v));
+    }
     if (int(c.balance_coords.size()) != m) r.fail("controller.balance_coords", "expected m = 1 index");
     for (int i : c.balance_coords)
       if (i < 0 || i >= n) r.fail("controller.balance_coords", "index out of [0, n)");
@@ -205,17 +232,20 @@ ExperimentConfig load_experiment_config(const std::string& path) {
   }
   if (ctl["bem"]) {
     const YAML::Node b = ctl["bem"];
-    r.check_keys(b, "controller.bem", {"max_iterations", "time_budget_s", "limit", "derivative", "derivative_cutoff_hz"});
-    if (b["max_iterations"]) c.bem.max_iterations = int(r.integer(b["max_iterations"], "controller.bem.max_iterations"));
+    r.check_keys(b, "controller.bem", {"max_iterations", "time_budget_s", "limit", "derivative", "derivative_cutoff_hz",
+                                        "filter_hz"});
+    if (b["max_iterations"]) c.bem.max_iterations = r.int32(b["max_iterations"], "controller.bem.max_iterations");
     c.bem.time_budget_s = r.num_or(b, "controller.bem", "time_budget_s", c.bem.time_budget_s);
     c.bem.limit = r.num_or(b, "controller.bem", "limit", c.bem.limit);
     if (b["derivative"]) {
       const std::string d = r.str(b["derivative"], "controller.bem.derivative");
       if (d == "neglect") c.bem_derivative = control::BemDerivative::kNeglect;
       else if (d == "filtered") c.bem_derivative = control::BemDerivative::kFiltered;
-      else r.fail("controller.bem.derivative", "expected neglect or filtered");
+      else if (d == "reference") c.bem_derivative = control::BemDerivative::kReference;
+      else r.fail("controller.bem.derivative", "expected neglect, filtered or reference");
     }
     c.bem_derivative_cutoff_hz = r.num_or(b, "controller.bem", "derivative_cutoff_hz", c.bem_derivative_cutoff_hz);
+    c.bem_filter_hz = r.num_or(b, "controller.bem", "filter_hz", c.bem_filter_hz);
   }
   const YAML::Node g = r.need(ctl, "controller", "gains");
   r.check_keys(g, "controller.gains", {"kp1", "kd1", "kp2", "kd2"});
@@ -236,6 +266,8 @@ ExperimentConfig load_experiment_config(const std::string& path) {
 
   c.rate_hz = r.num(r.need(root, "", "rate_hz"), "rate_hz");
   if (!(c.rate_hz > 0)) r.fail("rate_hz", "must be positive");
+  if (!(c.bem_filter_hz >= 0.0) || c.bem_filter_hz >= 0.5 * c.rate_hz)
+    r.fail("controller.bem.filter_hz", "expected 0 (off) or a cutoff in (0, rate_hz / 2)");
   c.duration_s = r.num(r.need(root, "", "duration_s"), "duration_s");
   c.balance_loss_limit = r.num(r.need(root, "", "balance_loss_limit"), "balance_loss_limit");
   c.input_limits = r.numbers(r.need(root, "", "input_limits"), "input_limits");
@@ -278,8 +310,8 @@ ExperimentConfig load_experiment_config(const std::string& path) {
     x.duration_s = r.num(r.need(e, "excitation", "duration_s"), "excitation.duration_s");
     x.reference_scale = r.num_or(e, "excitation", "reference_scale", 1.0);
     x.savgol_window_s = r.num_or(e, "excitation", "savgol_window_s", x.savgol_window_s);
-    if (e["savgol_order"]) x.savgol_order = int(r.integer(e["savgol_order"], "excitation.savgol_order"));
-    if (e["max_points"]) x.max_points = int(r.integer(e["max_points"], "excitation.max_points"));
+    if (e["savgol_order"]) x.savgol_order = r.int32(e["savgol_order"], "excitation.savgol_order");
+    if (e["max_points"]) x.max_points = r.int32(e["max_points"], "excitation.max_points");
     // learning pipeline (peic/experiment/learning.hpp)
     if (e["stabilizer"]) x.stabilizer = r.str(e["stabilizer"], "excitation.stabilizer");
     if (x.mode == "closed_loop" && x.stabilizer.empty())
@@ -294,9 +326,9 @@ ExperimentConfig load_experiment_config(const std::string& path) {
       if (x.sparse != "none" && x.sparse != "sod" && x.sparse != "vfe")
         r.fail("excitation.sparse", "expected none, sod or vfe");
     }
-    if (e["num_basis"]) x.num_basis = int(r.integer(e["num_basis"], "excitation.num_basis"));
-    if (e["restarts"]) x.restarts = int(r.integer(e["restarts"], "excitation.restarts"));
-    if (e["max_iterations"]) x.max_iterations = int(r.integer(e["max_iterations"], "excitation.max_iterations"));
+    if (e["num_basis"]) x.num_basis = r.int32(e["num_basis"], "excitation.num_basis");
+    if (e["restarts"]) x.restarts = r.int32(e["restarts"], "excitation.restarts");
+    if (e["max_iterations"]) x.max_iterations = r.int32(e["max_iterations"], "excitation.max_iterations");
     if (e["normalize"]) x.normalize = r.as<bool>(e["normalize"], "excitation.normalize", "a boolean");
     if (e["qdd_inputs"]) {
       x.qdd_inputs = r.str(e["qdd_inputs"], "excitation.qdd_inputs");
@@ -311,5 +343,6 @@ ExperimentConfig load_experiment_config(const std::string& path) {
   }
   return c;
 }
+}  // namespace
 
 }  // namespace peic

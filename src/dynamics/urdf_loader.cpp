@@ -4,7 +4,9 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -101,19 +103,25 @@ class ChainBuilder {
       RigidBody body;
       body.joint_name = next->name;
       body.link_name = next->child_link_name;
+      check_finite_pose(next->parent_to_joint_origin_transform, "joint '" + next->name + "' <origin>");
       const Transform place = placement_prefix.then(to_transform(next->parent_to_joint_origin_transform));
       body.placement_rotation = place.R;
       body.placement_translation = place.p;
       const Eigen::Vector3d axis(next->axis.x, next->axis.y, next->axis.z);
+      if (!axis.allFinite()) fail("joint '" + next->name + "' has a non-finite <axis> (NaN or Inf)");
       if (axis.norm() < 1e-9) fail("joint '" + next->name + "' has a zero axis");
       body.axis = axis.normalized();
       if (next->dynamics) {
         body.damping = next->dynamics->damping;
         body.friction = next->dynamics->friction;
+        if (!std::isfinite(body.damping) || !std::isfinite(body.friction))
+          fail("joint '" + next->name + "' has a non-finite <dynamics> damping or friction");
       }
       if (next->type == urdf::Joint::REVOLUTE && next->limits) {
         body.lower = next->limits->lower;
         body.upper = next->limits->upper;
+        if (std::isnan(body.lower) || std::isnan(body.upper) || body.lower > body.upper)
+          fail("joint '" + next->name + "' has <limit> lower > upper or NaN (expected lower <= upper)");
       }
       urdf::LinkConstSharedPtr child = model_.getLink(next->child_link_name);
       if (!child) fail("joint '" + next->name + "' has no child link '" + next->child_link_name + "'");
@@ -125,6 +133,10 @@ class ChainBuilder {
       body.mass = props.mass;
       body.com = props.com;
       body.inertia_com = props.inertia;
+      if (!body.placement_rotation.allFinite() || !body.placement_translation.allFinite() || !body.com.allFinite() ||
+          !body.inertia_com.allFinite() || !std::isfinite(body.mass))
+        fail("the body moved by joint '" + next->name + "' gets non-finite placement or mass properties "
+             "(numbers too large?)");
       chain.add_body(body);
       placement_prefix = next_prefix_;
       next = after;
@@ -136,6 +148,14 @@ class ChainBuilder {
  private:
   [[noreturn]] void fail(const std::string& what) const { throw FileError(source_, what); }
 
+  void check_finite_pose(const urdf::Pose& pose, const std::string& what) const {
+    const urdf::Vector3& p = pose.position;
+    const urdf::Rotation& r = pose.rotation;
+    const double v[] = {p.x, p.y, p.z, r.x, r.y, r.z, r.w};
+    for (double x : v)
+      if (!std::isfinite(x)) fail(what + " has a non-finite xyz or rpy (NaN or Inf)");
+  }
+
   void check_joint_type(const urdf::Joint& j) const {
     if (j.type == urdf::Joint::REVOLUTE || j.type == urdf::Joint::CONTINUOUS) return;
     fail("joint '" + j.name + "' has type '" + joint_type_name(j.type) +
@@ -146,11 +166,14 @@ class ChainBuilder {
     MassProps p;
     if (!link.inertial) fail("link '" + link.name + "' moves but has no <inertial>");
     const urdf::Inertial& in = *link.inertial;
+    check_finite_pose(in.origin, "link '" + link.name + "' <inertial><origin>");
+    if (!std::isfinite(in.mass)) fail("link '" + link.name + "' has a non-finite mass");
     if (!(in.mass > 0.0)) {
       fail("link '" + link.name + "' has mass " + std::to_string(in.mass) + ": the mass must be positive");
     }
     Eigen::Matrix3d I;
     I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    if (!I.allFinite()) fail("link '" + link.name + "' has a non-finite <inertia> entry (NaN or Inf)");
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(I);
     const Eigen::Vector3d ev = eig.eigenvalues();
     if (!(ev.minCoeff() > 0.0)) {
@@ -185,6 +208,7 @@ class ChainBuilder {
       if (j->type == urdf::Joint::FIXED) {
         urdf::LinkConstSharedPtr child = model_.getLink(j->child_link_name);
         if (!child) fail("joint '" + j->name + "' has no child link '" + j->child_link_name + "'");
+        check_finite_pose(j->parent_to_joint_origin_transform, "joint '" + j->name + "' <origin>");
         const Transform child_to_body = to_body.then(to_transform(j->parent_to_joint_origin_transform));
         urdf::JointConstSharedPtr sub = collect(child, child_to_body, props, moving);
         if (sub) {
@@ -212,9 +236,47 @@ class ChainBuilder {
   Transform next_prefix_;
 };
 
+// Text that urdfdom 3.0 / TinyXML 2.6 cannot take safely, found by fuzzing
+// (test/fuzz/regressions/urdf/); checked before they see it. Returns "" or the problem.
+//  - '%' outside comments: urdfdom quotes attribute text in messages it passes to
+//    console_bridge as a printf format ("1.%n" writes through a garbage pointer);
+//    '%' has no use in URDF names or numbers.
+//  - malformed UTF-8: TinyXML skips a multi-byte sequence by its lead byte's length,
+//    past the end of the buffer for a truncated one (heap overflow); a NUL byte ends
+//    its input early.
+std::string unsafe_text(const std::string& xml) {
+  const std::size_t n = xml.size();
+  auto at = [&xml](std::size_t i, const std::string& what) {
+    const auto line = 1 + std::count(xml.begin(), xml.begin() + static_cast<std::ptrdiff_t>(i), '\n');
+    return "line " + std::to_string(line) + ": " + what;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<unsigned char>(xml[i]);
+    if (c == 0) return at(i, "NUL byte in the text (not a text file?)");
+    if (c < 0x80) continue;
+    const std::size_t follow = (c >= 0xC2 && c <= 0xDF) ? 1 : (c >= 0xE0 && c <= 0xEF) ? 2 : (c >= 0xF0 && c <= 0xF4) ? 3 : 0;
+    bool ok = follow > 0 && follow < n - i;
+    for (std::size_t k = 1; ok && k <= follow; ++k) ok = (static_cast<unsigned char>(xml[i + k]) & 0xC0) == 0x80;
+    if (!ok) return at(i, "malformed UTF-8 (save the file as UTF-8 text)");
+    i += follow;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (xml.compare(i, 4, "<!--") == 0) {  // '%' is fine in comments
+      const std::size_t end = xml.find("-->", i + 4);
+      if (end == std::string::npos) break;
+      i = end + 2;
+    } else if (xml[i] == '%') {
+      return at(i, "'%' outside a comment (not valid in URDF names or numbers; remove it)");
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 RigidBodyChain parse_urdf_chain(const std::string& urdf_xml, const std::string& source_name) {
+  const std::string unsafe = unsafe_text(urdf_xml);
+  if (!unsafe.empty()) throw FileError(source_name, unsafe);
   urdf::ModelInterfaceSharedPtr model;
   std::string messages;
   {

@@ -27,7 +27,8 @@ double robust_cholesky(const Eigen::MatrixXd& A, Eigen::LLT<Eigen::MatrixXd>& ll
     }
     jitter = (jitter == 0.0) ? 1e-10 * scale : jitter * 10.0;
   }
-  throw Error("GP: kernel matrix is not positive definite even with jitter " + std::to_string(jitter / 10.0));
+  throw Error("GP: kernel matrix is not positive definite even with jitter " + std::to_string(jitter / 10.0) +
+              " (inputs or targets with extreme values? normalize them, or use a larger noise variance)");
 }
 
 double exact_log_marginal_likelihood(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, const ChannelHyper& h,

@@ -61,6 +61,7 @@ class Reader {
     return s;
   }
   void doubles(double* p, std::size_t n) {
+    if (n == 0) return;  // p may be null (empty Eigen object): memcpy must not see it
     if (n > (end_ - pos_) / sizeof(double)) fail("payload ends inside an array");
     std::memcpy(p, b_.data() + pos_, n * sizeof(double));
     pos_ += n * sizeof(double);

@@ -78,7 +78,9 @@ void vfe_parts(const Eigen::MatrixXd& Kmn, const Eigen::MatrixXd& Kmm_se, const 
   Eigen::MatrixXd B = P.C / s2;
   B.diagonal().array() += 1.0;
   Eigen::LLT<Eigen::MatrixXd> lb(B);
-  if (lb.info() != Eigen::Success) throw Error("GP (VFE): I + C / noise is not positive definite");
+  if (lb.info() != Eigen::Success)
+    throw Error("GP (VFE): I + C / noise is not positive definite (noise variance " + std::to_string(s2) +
+                " too small against the signal? use a larger noise variance or normalize the targets)");
   P.logdetB = 2.0 * lb.matrixLLT().diagonal().array().log().sum();
   P.Binv = lb.solve(Eigen::MatrixXd::Identity(M, M));
 }

@@ -50,11 +50,12 @@ void StateListener::on_message(const ::lcm::ReceiveBuffer* rbuf, const std::stri
     counters_.other_sender.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  if (msg_.sequence <= last_sequence_) {
+  bool resynced = false;
+  if (!sequence_.accept(msg_.sequence, &resynced)) {
     counters_.out_of_order.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  last_sequence_ = msg_.sequence;
+  if (resynced) counters_.resyncs.fetch_add(1, std::memory_order_relaxed);
   StateSample out;
   out.utime = msg_.utime;
   out.sequence = msg_.sequence;
@@ -96,11 +97,12 @@ void CommandListener::on_message(const ::lcm::ReceiveBuffer* rbuf, const std::st
   }
   // Commands echo the state's sequence; a repeat of the last answered state
   // (e.g. a safe command re-sent) is allowed, an older one is not.
-  if (msg_.sequence < last_sequence_) {
+  bool resynced = false;
+  if (!sequence_.accept(msg_.sequence, &resynced)) {
     counters_.out_of_order.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  last_sequence_ = msg_.sequence;
+  if (resynced) counters_.resyncs.fetch_add(1, std::memory_order_relaxed);
   CommandSample out;
   out.utime = msg_.utime;
   out.sequence = msg_.sequence;

@@ -1,6 +1,9 @@
 #include "peic/sim/mjcf_model.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -24,19 +27,67 @@ bool close(double a, double b, double rel_tol) {
 
 std::string pct(double a, double b) { return b != 0 ? format(100.0 * (a - b) / std::abs(b)) + " %" : "n/a"; }
 
+// mjData's main allocations: the stack (<size nstack=...>, default ~10 MB for peic's
+// robots) and the buffer. A file can ask for any size; refuse absurd ones before
+// MuJoCo tries (a failed allocation inside mj_makeData ends the process).
+constexpr double kMaxDataBytes = 1024.0 * 1024.0 * 1024.0;
+double data_bytes(const mjModel& m) {
+  return static_cast<double>(m.nstack) * sizeof(mjtNum) + static_cast<double>(m.nbuffer);
+}
+std::string data_size_problem(const mjModel& m) {
+  if (m.nstack >= 0 && m.nbuffer >= 0 && data_bytes(m) <= kMaxDataBytes) return "";
+  return "the model asks for " + format(data_bytes(m) / 1048576.0) + " MB of simulation memory (<size nstack=\"" +
+         std::to_string(m.nstack) + "\">); peic allows at most 1024 MB: lower or remove <size nstack> / memory";
+}
+
+// MuJoCo 2.2 sizes mjData from <size nstack / njmax / nconmax / nuserdata ...>, and
+// its compiler already makes an mjData while loading: an absurd value (found by
+// fuzzing: nstack="2000000000", 16 GB) fails inside MuJoCo, which ends the process.
+// So the <size> attributes are checked in the text first (njmax is quadratic in
+// mjData: efc_AR is njmax x njmax). Returns "" or the problem.
+std::string size_element_problem(const std::string& xml) {
+  for (std::size_t pos = xml.find("<size"); pos != std::string::npos; pos = xml.find("<size", pos + 5)) {
+    const std::size_t end = std::min(xml.find('>', pos), xml.size());
+    for (std::size_t eq = xml.find('=', pos); eq < end; eq = xml.find('=', eq + 1)) {
+      std::size_t b = eq;
+      while (b > pos && (std::isalnum(static_cast<unsigned char>(xml[b - 1])) || xml[b - 1] == '_')) --b;
+      const std::string name = xml.substr(b, eq - b);
+      std::size_t q = eq + 1;
+      while (q < end && (xml[q] == '"' || xml[q] == '\'' || std::isspace(static_cast<unsigned char>(xml[q])))) ++q;
+      const double v = std::strtod(xml.c_str() + q, nullptr);
+      const double limit = name == "nstack" ? kMaxDataBytes / sizeof(mjtNum) : name == "njmax" ? 1e4 : 1e6;
+      if (!(std::abs(v) <= limit))
+        return "<size " + name + "=...> is " + format(v) + ", more than peic allows (" + format(limit) +
+               "): lower it (MuJoCo would allocate gigabytes)";
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 MjModelPtr load_mjcf(const std::string& path) {
-  if (!std::ifstream(path)) throw FileError(path, "cannot open the MuJoCo model file (missing or unreadable)");
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "cannot open the MuJoCo model file (missing or unreadable)");
+  {
+    std::ostringstream text;
+    text << in.rdbuf();
+    const std::string too_big = size_element_problem(text.str());
+    if (!too_big.empty()) throw FileError(path, too_big);
+  }
   char error[1024] = "";
   MjModelPtr m(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
   if (!m) {
     throw FileError(path, std::string("MuJoCo cannot load the model: ") + (error[0] ? error : "unknown error"));
   }
+  const std::string too_big = data_size_problem(*m);
+  if (!too_big.empty()) throw FileError(path, too_big);
   return m;
 }
 
 MjDataPtr make_data(const mjModel& m) {
+  const std::string too_big = data_size_problem(m);
+  if (!too_big.empty()) throw Error("MuJoCo: " + too_big);
   MjDataPtr d(mj_makeData(&m));
   if (!d) throw Error("MuJoCo could not allocate mjData");
   return d;

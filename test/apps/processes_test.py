@@ -7,6 +7,7 @@ Run one case: processes_test.py --bin BUILD/apps --repo SRC Case.test_name
 import argparse
 import csv
 import json
+import math
 import os
 import signal
 import subprocess
@@ -41,14 +42,18 @@ def decode_log(path):
 class Run:
     """Controller and plant on an LCM URL of their own, with lcm-logger recording."""
 
-    def __init__(self, tmp, cfg, mode, duration, plant_args=(), controller_args=()):
+    def __init__(self, tmp, cfg, mode, duration, plant_args=(), controller_args=(), proxy_args=None):
+        """proxy_args: the plant gets a URL of its own and peic_lcm_fault_proxy (with these
+        options) forwards between it and the controller's URL, where the logger records."""
         sys.path.insert(0, os.path.join(ARGS.repo, "apps"))
         self.tmp = tmp
         import peic_lcm_procs as procs
         port = procs.free_port()
         self.url = procs.url(port)
         self.files = {k: os.path.join(tmp, k) for k in
-                      ("ctl.csv", "ctl.json", "truth.csv", "plant.json", "log.lcm", "ctl.err", "plant.err")}
+                      ("ctl.csv", "ctl.json", "truth.csv", "plant.json", "log.lcm", "ctl.err", "plant.err",
+                       "proxy.json", "proxy.err")}
+        self.plant_url, self.proxy = self.url, None
         self.logger = subprocess.Popen(procs.logger_command(self.url, self.files["log.lcm"]),
                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         procs.wait_for_logger(self.logger, self.files["log.lcm"], port)
@@ -60,7 +65,14 @@ class Run:
                                      "--log-csv", self.files["ctl.csv"], "--results", self.files["ctl.json"]]
                                     + list(controller_args), stderr=self.ctl_err, stdout=self.ctl_err)
         procs.wait_for_controller(self.ctl, self.files["ctl.err"])
-        self.plant = subprocess.Popen([tool("peic_plant"), "--config", cfg, "--lcm-url", self.url, f"--{mode}",
+        if proxy_args is not None:
+            self.plant_url = procs.url(procs.free_port())
+            self.proxy_err = open(self.files["proxy.err"], "w")
+            self.proxy = subprocess.Popen([tool("peic_lcm_fault_proxy"), "--plant-url", self.plant_url,
+                                           "--controller-url", self.url, "--summary", self.files["proxy.json"]]
+                                          + list(proxy_args), stderr=self.proxy_err, stdout=self.proxy_err)
+            time.sleep(0.2)
+        self.plant = subprocess.Popen([tool("peic_plant"), "--config", cfg, "--lcm-url", self.plant_url, f"--{mode}",
                                        "--duration", str(duration), "--truth-csv", self.files["truth.csv"],
                                        "--summary", self.files["plant.json"]] + list(plant_args),
                                       stderr=self.plant_err, stdout=self.plant_err)
@@ -71,6 +83,10 @@ class Run:
             time.sleep(0.05)
             self.ctl.send_signal(signal.SIGTERM)
         ctl_rc = self.ctl.wait(timeout=30)
+        if self.proxy is not None:
+            self.proxy.send_signal(signal.SIGTERM)
+            self.proxy.wait(timeout=10)
+            self.proxy_err.close()
         time.sleep(0.1)
         self.logger.send_signal(signal.SIGINT)
         self.logger.wait(timeout=10)
@@ -239,6 +255,56 @@ class Faults(unittest.TestCase):
             self.assertGreater(p["commands"]["malformed"], 100)
             self.assertGreater(p["commands"]["non_finite"], 50)
             self.assertFalse(p["diverged"], p["diverge_reason"])
+
+
+class FaultProxy(unittest.TestCase):
+    """Faults between the processes (peic_lcm_fault_proxy), Furuta at 400 Hz in real time for 5 s:
+    the controller never sends a non-finite command or one beyond the actuator limit, and its
+    reaction is the documented one and counted (README, "Faults and reactions")."""
+
+    def run_faults(self, *proxy_args, seconds=5):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", seconds, proxy_args=list(proxy_args))
+            plant_rc, ctl_rc = run.finish()
+            c, p, x = run.json("ctl.json"), run.json("plant.json"), run.json("proxy.json")
+            commands = [e for e in decode_log(run.files["log.lcm"]) if e["type"] == "command"]
+            values = [float(v) for e in commands for v in e["values"].split()]
+            print(f"{' '.join(proxy_args)}: {c['cycles']} cycles, {c['steps']} steps, no new state {c['no_new_state']}, "
+                  f"states {c['states']}, safe stops {c['safe_stops']} ({c['safe_cycles']} cycles), "
+                  f"plant: diverged {p['diverged']}, watchdog periods {p['watchdog_periods']}, commands "
+                  f"{p['commands']}; proxy {x}")
+            self.assertEqual(ctl_rc, 0, run.text("ctl.err"))
+            self.assertGreater(len(commands), 0.9 * 400 * seconds)
+            self.assertTrue(all(math.isfinite(v) and abs(v) <= 10.0 for v in values), "a bad command went out")
+            return c, p, x
+
+    def test_drop_1_percent_holds_and_stays_up(self):
+        c, p, x = self.run_faults("--drop", "0.01")
+        self.assertGreater(x["state"]["dropped"], 0)
+        self.assertGreater(c["no_new_state"], 0)        # cycles without a new state: command not re-computed
+        self.assertFalse(p["diverged"], p["diverge_reason"])
+
+    def test_drop_10_percent_holds_and_stays_up(self):
+        c, p, x = self.run_faults("--drop", "0.1")
+        self.assertGreater(c["no_new_state"], 0.05 * c["cycles"])
+        self.assertFalse(p["diverged"], p["diverge_reason"])
+
+    def test_duplicates_and_reordering_are_ignored(self):
+        c, p, x = self.run_faults("--duplicate", "0.1", "--reorder", "0.1")
+        self.assertGreater(c["states"]["out_of_order"], 0.5 * (x["state"]["duplicated"] + x["state"]["reordered"]))
+        self.assertGreater(p["commands"]["out_of_order"], 0)
+        self.assertFalse(p["diverged"], p["diverge_reason"])
+
+    def test_delay_of_4_periods_trips_the_stale_state_reaction(self):
+        # every state 10 ms late (4 periods at 400 Hz, above the controller's stale limit)
+        c, p, x = self.run_faults("--delay-ms", "10", "--direction", "state", seconds=3)
+        self.assertGreater(c["safe_stops"], 0)
+
+    def test_flipped_bits_are_dropped_or_range_checked(self):
+        c, p, x = self.run_faults("--flip", "0.01")
+        self.assertGreater(x["state"]["flipped"] + x["command"]["flipped"], 0)
+        self.assertGreater(c["states"]["malformed"] + c["states"]["non_finite"] + c["safe_stops"]
+                           + p["commands"]["malformed"] + p["commands"]["non_finite"], 0)
 
 
 if __name__ == "__main__":

@@ -66,5 +66,14 @@ TEST(Config, UnknownKeyMissingFieldWrongType) {
   expect_error("/nonexistent/x.yaml", "cannot open");
 }
 
+TEST(Config, BemDerivativeAndFilter) {
+  const ExperimentConfig c = load_experiment_config(variant("derivative: neglect}", "derivative: reference, filter_hz: 20}"));
+  EXPECT_EQ(c.bem_derivative, control::BemDerivative::kReference);
+  EXPECT_EQ(c.controller_config().bem_filter_hz, 20.0);
+  expect_error(variant("derivative: neglect}", "derivative: exact}"), "controller.bem.derivative");
+  expect_error(variant("derivative: neglect}", "derivative: neglect, filter_hz: 200}"), "controller.bem.filter_hz");
+  expect_error(variant("derivative: neglect}", "derivative: neglect, filter_hz: -1}"), "controller.bem.filter_hz");
+}
+
 }  // namespace
 }  // namespace peic

@@ -128,6 +128,63 @@ TEST(Bem, ClosedFormEquilibriumOfFurutaN1) {
   }
 }
 
+// derivative: reference -- qdot_u^e, qddot_u^e of eq. (21) from the BEM along the
+// reference; for S^n1 that BEM is closed-form, qe^d(t) = atan(-0.02 qdd_1^d(t)).
+TEST(Bem, ReferenceDerivativesMatchTheClosedFormBem) {
+  FurutaN1 model;
+  RobotModel rm(model);
+  ControllerConfig cfg = furuta_config();
+  cfg.bem.time_budget_s = 0;
+  cfg.bem_derivative = BemDerivative::kReference;
+  PeicController ctl(rm, cfg);
+  auto qe_ref = [&](double t) {
+    VecNd q(1), qd(1), qdd(1);
+    cfg.reference.eval(t, q, qd, qdd);
+    return std::atan(-0.02 * qdd[0]);
+  };
+  VecNd q(2), qd(2);
+  q << 0.05, 0.01;
+  qd << 0.1, 0.0;
+  Command out;
+  const double h = 1.0 / cfg.rate_hz, d = 1e-3;
+  for (int k = 0; k < 40; ++k) {
+    const double t = 1.0 + k * h;
+    ctl.step(reading(q, qd, t), t, out);
+    const double qe_dot = (qe_ref(t + d) - qe_ref(t - d)) / (2 * d);
+    const double qe_ddot = (qe_ref(t + d) - 2 * qe_ref(t) + qe_ref(t - d)) / (d * d);
+    EXPECT_NEAR(ctl.data().qe_dot[0], qe_dot, 1e-5) << t;
+    EXPECT_NEAR(ctl.data().qe_ddot[0], qe_ddot, 1e-3) << t;
+    // eq. (21) with the reference derivatives
+    const double e_u = q[1] - ctl.data().qe[0];
+    EXPECT_NEAR(ctl.data().v_u_int[0],
+                ctl.data().qe_ddot[0] - ctl.data().kp2[0] * e_u - ctl.data().kd2[0] * (qd[1] - ctl.data().qe_dot[0]),
+                1e-9);
+  }
+  EXPECT_EQ(ctl.data().ref_bem_failures, 0);
+  // a jump in t restarts the history: no derivative spike from stale values
+  ctl.step(reading(q, qd, 5.0), 5.0, out);
+  EXPECT_NEAR(ctl.data().qe_dot[0], (qe_ref(5.0 + d) - qe_ref(5.0 - d)) / (2 * d), 1e-5);
+}
+
+// bem.filter_hz: the estimate eq. (21) tracks is a first-order low-pass of the solver's.
+TEST(Bem, FilteredEstimateLagsTheSolution) {
+  FurutaN1 model;
+  RobotModel rm(model);
+  ControllerConfig cfg = furuta_config();
+  cfg.bem.time_budget_s = 0;
+  cfg.bem_filter_hz = 10.0;
+  PeicController ctl(rm, cfg);
+  VecNd q = VecNd::Zero(2), qd = VecNd::Zero(2);
+  Command out;
+  ctl.step(reading(q, qd, 1.0), 1.0, out);  // first step: unfiltered
+  EXPECT_EQ(ctl.data().qe[0], ctl.data().qe_solve[0]);
+  const double a = std::exp(-2.0 * M_PI * 10.0 / cfg.rate_hz);
+  const double prev = ctl.data().qe[0];
+  ctl.step(reading(q, qd, 1.0025), 1.0025, out);
+  EXPECT_NEAR(ctl.data().qe[0], a * prev + (1 - a) * ctl.data().qe_solve[0], 1e-15);
+  EXPECT_NE(ctl.data().qe[0], ctl.data().qe_solve[0]);
+}
+
 // With a residual model, Gamma includes mu_u at x = (q_a, q_u, qd_a, 0, v, 0).
 TEST(Bem, IncludesGpMean) {
   FurutaN1 model;
@@ -213,7 +270,9 @@ TEST(Eic, ExactModelRealizesCommandedAcceleration) {
     const VecNd qdd = D.partialPivLu().solve(Bu - H);
     EXPECT_LT((qdd - c->data().qdd_cmd).norm(), 1e-9);
     EXPECT_NEAR(qdd[2], c->data().v_u_int[0], 1e-9);
-    if (law == 1) EXPECT_NEAR(qdd[0], c->data().v_ext[0], 1e-9);  // q_aa follows v_a^ext exactly
+    if (law == 1) {
+      EXPECT_NEAR(qdd[0], c->data().v_ext[0], 1e-9);  // q_aa follows v_a^ext exactly
+    }
   }
 }
 
@@ -271,7 +330,9 @@ TEST(Controller, StepDoesNotAllocate) {
   EicController e1(frm, furuta_config());
   PeicController p1(frm, furuta_config());
   EicController e2(lrm, leg_config());
-  PeicController p2(lrm, leg_config());
+  ControllerConfig leg_ref = leg_config();  // the leg GP configs' BEM derivatives
+  leg_ref.bem_derivative = BemDerivative::kReference;
+  PeicController p2(lrm, leg_ref);
   VecNd q2(2), qd2(2), q3(3), qd3(3);
   q2 << 0.1, 0.02;
   qd2 << 0.3, -0.1;
@@ -400,7 +461,9 @@ TEST(GpRowSolve, NewtonSolvesTheS2RowWhereTheFixedPointDiverges) {
         worst_fp = std::isfinite(g) ? std::max(worst_fp, std::abs(g)) : 1e300;
       }
     }
-    if (solve == 0) EXPECT_EQ(c.data().gp_solve_failures, 0);
+    if (solve == 0) {
+      EXPECT_EQ(c.data().gp_solve_failures, 0);
+    }
   }
   EXPECT_LT(worst_newton, 1e-9);
   EXPECT_GT(worst_fp, 1.0);  // the fixed point has run away

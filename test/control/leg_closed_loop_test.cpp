@@ -1,15 +1,22 @@
-// Three-link leg, physical-model controllers on the MuJoCo plant (friction,
-// armature, mass errors) through the sensor model, 200 Hz, the paper's
-// reference theta1^d = 0.5 sin t, theta2^d = 0.4 sin 3t (Sec. V), ramped in
-// over 1 s (configs/leg_*_physical.yaml). Model coordinates: q3 = absolute
-// top-link angle. PEIC (eqs. (23)-(25)) stays up and tracks; plain EIC
-// (eqs. (3)-(6)) leaves p_a2 = V_2^T q_a uncontrolled (eq. (12b)) and falls.
+// Three-link leg on the MuJoCo plant (friction, armature, mass errors) through
+// the sensor model, 200 Hz, the paper's reference theta1^d = 0.5 sin t,
+// theta2^d = 0.4 sin 3t (Sec. V). Model coordinates: q3 = absolute top-link
+// angle. PEIC (eqs. (23)-(25)) stays up and tracks; plain EIC (eqs. (3)-(6))
+// leaves p_a2 = V_2^T q_a uncontrolled (eq. (12b)) and falls. First with the
+// physical model (configs/leg_*_physical.yaml, 1 s ramp), then with S^gp
+// (configs/leg_*_gp.yaml, 3 s ramp): each GP case runs the learning pipeline
+// itself (collection on the physical PEIC + sum-of-sines torque, GP fit with
+// the given seed) and loads the saved model as the controller would.
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <map>
 
 #include "peic/control/analysis.hpp"
 #include "peic/experiment/closed_loop.hpp"
+#include "peic/experiment/learning.hpp"
+#include "peic/gp/model_file.hpp"
 
 namespace peic {
 namespace {
@@ -20,9 +27,12 @@ struct LegRun {
   double max_abs_pa2 = 0.0;      // p_a2 = V_2^T q_a, eq. (8), V from the controller's D_ua
 };
 
-LegRun run(const std::string& config) {
-  const std::string repo = PEIC_SOURCE_DIR;
-  ExperimentConfig cfg = load_experiment_config(repo + "/configs/" + config);
+const std::string kRepo = PEIC_SOURCE_DIR;
+
+ExperimentConfig load(const std::string& config) { return load_experiment_config(kRepo + "/configs/" + config); }
+
+LegRun run(ExperimentConfig cfg, const std::string& label) {
+  const std::string& repo = kRepo;
   // No wall-clock BEM deadline here: on a loaded test machine it turns
   // preemption into BEM "failures"; the iteration cap and the limit still apply.
   cfg.bem.time_budget_s = 0.0;
@@ -39,13 +49,14 @@ LegRun run(const std::string& config) {
   const auto& s = r.stats;
   std::printf("%s: %s, %d steps, BEM failures %ld, saturated %ld; after 2 s |e1| %.4f +- %.4f (max %.4f), "
               "|e2| %.4f +- %.4f (max %.4f), |e_u| %.4f +- %.4f, max |q3| %.4f; max |p_a2| %.3f\n",
-              config.c_str(), r.log.failed ? ("FAILED at " + std::to_string(r.log.fail_time) + " s: " + r.log.fail_reason).c_str()
+              label.c_str(), r.log.failed ? ("FAILED at " + std::to_string(r.log.fail_time) + " s: " + r.log.fail_reason).c_str()
                                            : "bounded",
               r.log.steps, r.log.bem_failures, r.log.saturations, s.mean_abs_ea[0], s.std_abs_ea[0], s.max_abs_ea[0],
               s.mean_abs_ea[1], s.std_abs_ea[1], s.max_abs_ea[1], s.mean_abs_eu[0], s.std_abs_eu[0], s.max_abs_qu,
               r.max_abs_pa2);
   return r;
 }
+LegRun run(const std::string& config) { return run(load(config), config); }
 
 TEST(LegClosedLoop, PhysicalModelPeicStaysUpAndTracks) {
   const LegRun r = run("leg_peic_physical.yaml");
@@ -70,6 +81,61 @@ TEST(LegClosedLoop, PhysicalModelEicLeavesPa2UncontrolledAndFalls) {
   EXPECT_TRUE(r.log.failed);
   EXPECT_LT(r.log.fail_time, 5.0);
   EXPECT_GT(r.max_abs_pa2, 0.5);
+}
+
+/// The GP model of configs/leg_peic_gp.yaml learned with this seed (once per process).
+std::string learned_model(std::uint64_t seed) {
+  static std::map<std::uint64_t, std::string> files;
+  auto it = files.find(seed);
+  if (it != files.end()) return it->second;
+  const ExperimentConfig cfg = load("leg_peic_gp.yaml");
+  experiment::LearnOptions lo;
+  lo.seed = seed;
+  const experiment::LearningReport rep = experiment::learn(cfg, kRepo, lo);
+  EXPECT_FALSE(rep.collection.failed) << rep.collection.fail_reason;
+  EXPECT_EQ(rep.model.input_dim(), 9);
+  EXPECT_EQ(rep.model.num_outputs(), 3);
+  const std::string dir = std::string(PEIC_BINARY_DIR) + "/test_output";
+  std::filesystem::create_directories(dir);
+  const std::string file = dir + "/leg_gp_test_seed" + std::to_string(seed) + ".gpm";
+  gp::save_model(rep.model, file);
+  std::printf("  seed %llu: collection %.1f s, training %.1f s (wall), N = %ld, M <= %d\n",
+              static_cast<unsigned long long>(seed), rep.collect_seconds, rep.train_seconds, long(rep.train.X.rows()),
+              rep.model.max_basis());
+  return files[seed] = file;
+}
+
+class LegGp : public ::testing::TestWithParam<int> {};
+
+// The bands: bounded, |e1| <= 0.05 and |e2| <= 0.15 rad throughout after 2 s,
+// the top link balanced about the estimated BEM.
+TEST_P(LegGp, PeicStaysUpAndTracksWithinTheBands) {
+  ExperimentConfig cfg = load("leg_peic_gp.yaml");
+  cfg.gp_model = learned_model(GetParam());
+  const LegRun r = run(cfg, "leg_peic_gp seed " + std::to_string(GetParam()));
+  ASSERT_FALSE(r.log.failed) << r.log.fail_reason << " at " << r.log.fail_time;
+  EXPECT_EQ(r.log.steps, 6000);
+  EXPECT_EQ(r.log.saturations, 0);
+  EXPECT_LT(r.stats.max_abs_ea[0], 0.05);
+  EXPECT_LT(r.stats.max_abs_ea[1], 0.15);
+  EXPECT_LT(r.stats.max_abs_qu, 0.15);       // top link near upright
+  EXPECT_LT(r.stats.mean_abs_eu[0], 0.03);   // ... and about the estimated BEM
+  // the learned model tracks better than the physical one (paper: the GP's purpose)
+  const LegRun phys = run("leg_peic_physical.yaml");
+  EXPECT_LT(r.stats.mean_abs_ea[0], phys.stats.mean_abs_ea[0]);
+  EXPECT_LT(r.stats.mean_abs_ea[1], phys.stats.mean_abs_ea[1]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, LegGp, ::testing::Values(1, 2));
+
+// Fig. 4(c)/(e): plain EIC with the same S^gp leaves p_a2 uncontrolled and leaves the range.
+TEST(LegGpEic, PlainEicWithTheLearnedModelFalls) {
+  ExperimentConfig cfg = load("leg_eic_gp.yaml");
+  cfg.gp_model = learned_model(1);
+  const LegRun r = run(cfg, "leg_eic_gp seed 1");
+  EXPECT_TRUE(r.log.failed);
+  EXPECT_LT(r.log.fail_time, 5.0);
+  EXPECT_GT(r.max_abs_pa2, 0.3);
 }
 
 }  // namespace

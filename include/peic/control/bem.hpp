@@ -3,7 +3,9 @@
 //   Gamma = Dbar_uu qdd_u + Dbar_ua v^ext + H_u^gp  at qd_u = qdd_u = 0,  eq. (4)
 // solved with Ceres' TinySolver (Levenberg-Marquardt) through
 // TinySolverAutoDiffFunction: fixed sizes (m = 1 or 2), no heap allocation,
-// autodiff through the model's Jet overloads and the GP mean.
+// autodiff through the model's Jet overloads; the GP mean mu_u with its analytic
+// gradient in q_u (ResidualModel::mean_free: only q_u varies in one solve, the rest
+// of the kernel distances is computed once per solve).
 //
 // Budget: at most `max_iterations` LM iterations and `time_budget_s` of the
 // calling thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so that only a
@@ -12,10 +14,10 @@
 // residual functor checks the deadline once per cost evaluation (one per LM
 // iteration plus the final one) and, once it has passed, returns a huge
 // residual: every further step is rejected at the cost of one cheap call, and
-// Solve returns. Cost of the check: one clock_gettime (a system call for the
-// thread CPU clock, ~0.2-0.5 us; measured in laws_test Bem.CpuClockOverhead)
-// against ~1-20 us per cost evaluation (Jet autodiff through the model and
-// the GP mean). A solve that
+// Solve returns. Cost of the check: the thread CPU clock is a system call
+// (~0.2-0.5 us; laws_test Bem.CpuClockOverhead) against ~1 us per cost
+// evaluation, so it is read only once the monotonic clock (vDSO, ~20 ns) says the
+// budget may be spent: a thread's CPU time never runs ahead of wall time. A solve that
 // times out, hits the iteration cap, is not finite or leaves |q_u| <= limit
 // is a failure: the last estimate is kept and counted.
 #pragma once
@@ -55,6 +57,13 @@ inline double thread_cpu_seconds() noexcept {
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
+/// CLOCK_MONOTONIC [s] (vDSO, no system call).
+inline double monotonic_seconds() noexcept {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 template <int M>
 struct BemCost {
   const RobotModel* model = nullptr;
@@ -62,46 +71,70 @@ struct BemCost {
   const VecNd* qd = nullptr;  // current qd (qd_u replaced by 0)
   const VecNd* v = nullptr;   // v^ext (n entries)
   double deadline = 0.0;  // thread CPU time [s]
+  double wall_start = 0.0, budget = 0.0;  // monotonic time [s] read before the CPU clock at the start
   bool use_deadline = false;
   mutable bool timed_out = false;
 
+  void start_budget(double budget_s) noexcept {
+    use_deadline = budget_s > 0.0;
+    if (!use_deadline) return;
+    budget = budget_s;
+    wall_start = monotonic_seconds();
+    deadline = thread_cpu_seconds() + budget_s;
+  }
+  bool past_deadline() const noexcept {
+    return timed_out || (monotonic_seconds() - wall_start > budget && thread_cpu_seconds() > deadline);
+  }
+
   template <class T>
   bool operator()(const T* qu, T* res) const {
-    if (use_deadline && (timed_out || thread_cpu_seconds() > deadline)) {
+    if (use_deadline && past_deadline()) {
       timed_out = true;
       for (int i = 0; i < M; ++i) res[i] = T(1e30);
       return true;
     }
     const int n = model->n(), N = n + M;
-    VecN<T> qq(N), qqd(N), qqdd(N);
+    if (n < 1 || N > kMaxDof) return false;  // (never: checked at setup) keeps the indexing provably in range
+    VecN<T> qq(N), qqd(N);
     for (int i = 0; i < n; ++i) {
       qq[i] = T((*q)[i]);
       qqd[i] = T((*qd)[i]);
-      qqdd[i] = T((*v)[i]);
     }
     for (int i = 0; i < M; ++i) {
       qq[n + i] = qu[i];
       qqd[n + i] = T(0.0);
-      qqdd[n + i] = T(0.0);
     }
     MatN<T> D(N, N);
     VecN<T> H(N);
     model->model().mass(qq, D);
     model->model().bias(qq, qqd, H);
-    T x[3 * kMaxDof];
-    if (model->has_residual())
-      for (int i = 0; i < N; ++i) {
-        x[i] = qq[i];
-        x[N + i] = qqd[i];
-        x[2 * N + i] = qqdd[i];
-      }
+    double quv[M], grad[M];
+    for (int i = 0; i < M; ++i) quv[i] = value_of(qu[i]);
     for (int i = 0; i < M; ++i) {
       T r = H[n + i];
       for (int j = 0; j < n; ++j) r += D(n + i, j) * T((*v)[j]);  // Dbar_ua v^ext
-      if (model->has_residual()) r += model->residual()->mean_channel(n + i, x);  // mu_u
+      if (model->has_residual()) {  // mu_u(q, qd, qdd), only q_u free (fix_inputs in solve_bem_fixed)
+        const double mu = model->residual()->mean_free(n + i, quv, grad);
+        r += with_gradient(mu, grad, qu, M);
+      }
       res[i] = r;
     }
     return true;
+  }
+
+  /// The GP input x = (q, qd, qdd) = ((q_a, q_u), (qd_a, 0), (v^ext, 0)) with q_u free.
+  void fix_residual_inputs() const noexcept {
+    if (!model->has_residual()) return;
+    const int n = model->n(), N = n + M;
+    double x[3 * kMaxDof];
+    int free[M];
+    for (int i = 0; i < N; ++i) {
+      x[i] = (*q)[i];
+      x[N + i] = i < n ? (*qd)[i] : 0.0;
+      x[2 * N + i] = i < n ? (*v)[i] : 0.0;
+    }
+    for (int i = 0; i < M; ++i) free[i] = n + i;
+    model->residual()->fix_inputs(x, free, M, n, N);
   }
 };
 
@@ -115,8 +148,8 @@ BemStatus solve_bem_fixed(const RobotModel& model, const BemOptions& opt, const 
   cost.q = &q;
   cost.qd = &qd;
   cost.v = &v;
-  cost.use_deadline = opt.time_budget_s > 0.0;
-  if (cost.use_deadline) cost.deadline = thread_cpu_seconds() + opt.time_budget_s;
+  cost.start_budget(opt.time_budget_s);
+  cost.fix_residual_inputs();
   AutoDiff f(cost);
   ceres::TinySolver<AutoDiff> solver;
   solver.options.max_num_iterations = opt.max_iterations;
@@ -134,11 +167,7 @@ BemStatus solve_bem_fixed(const RobotModel& model, const BemOptions& opt, const 
   bool ok = !st.timed_out && summary.status != decltype(solver)::HIT_MAX_ITERATIONS && x.allFinite() &&
             x.cwiseAbs().maxCoeff() <= opt.limit;
   if (ok) {
-    double r[M];
-    cost(x.data(), r);
-    double s = 0.0;
-    for (int i = 0; i < M; ++i) s += r[i] * r[i];
-    st.residual_norm = std::sqrt(s);
+    st.residual_norm = std::sqrt(2.0 * summary.final_cost);  // TinySolver's cost |Gamma|^2 / 2 at x
     ok = std::isfinite(st.residual_norm);
   }
   st.ok = ok;

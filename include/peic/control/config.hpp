@@ -67,6 +67,7 @@ struct ExperimentConfig {
   control::BemOptions bem;
   control::BemDerivative bem_derivative = control::BemDerivative::kNeglect;
   double bem_derivative_cutoff_hz = 5.0;
+  double bem_filter_hz = 0.0;  ///< low-pass on the BEM estimate eq. (21) tracks; 0: off
   std::vector<int> balance_coords;  ///< PEIC q_au (indices within q_a)
   SensorConfig sensors;
   ExcitationConfig excitation;

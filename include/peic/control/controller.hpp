@@ -16,7 +16,7 @@
 // is nonlinear in the unknown actuated accelerations z (EIC: all of qdd_a,
 // eq. (5); PEIC: qdd_au, eq. (25), with qdd_aa = v_a^ext fixed; qdd_u = v_u^int
 // in both). It is solved by Newton's method, J = dg/dz = Dbar_{u,z} + dmu_u/dz
-// by forward-mode autodiff (Jet1, one direction per unknown) through the GP
+// analytically (ResidualModel::mean_free, only qdd_z free in the GP input) through the GP
 // mean, warm-started from the last step's qdd*:
 //   z+ = J^T (J J^T)^-1 (J z - g)   (EIC, n > m: the min-norm solution of the
 //        linearized row, = D_ua^+ of eq. (5) when mu does not depend on qdd;
@@ -54,7 +54,11 @@
 namespace peic::control {
 
 enum class ControlLaw { kEic, kPeic };
-enum class BemDerivative { kNeglect, kFiltered };
+/// The BEM derivatives qdot_u^e, qddot_u^e of eq. (21): neglected; qdot_u^e from a
+/// filtered difference of the estimate; or both from the BEM along the reference
+/// (eq. (20) at q_a = q_a^d, qd_a = qd_a^d, v^ext = qdd_a^d: state-independent
+/// feedforward, so the closed loop keeps the poles of kNeglect).
+enum class BemDerivative { kNeglect, kFiltered, kReference };
 /// How the unactuated rows are solved for qdd* when H^gp depends on qdd (see above).
 enum class GpSolve { kNewton, kFixedPoint };
 
@@ -66,6 +70,9 @@ struct ControllerConfig {
   BemOptions bem;
   BemDerivative bem_derivative = BemDerivative::kNeglect;
   double bem_derivative_cutoff_hz = 5.0;  ///< for kFiltered
+  /// First-order low-pass on the BEM estimate that eq. (21) tracks [Hz]; 0: off
+  /// (the solver's own solution, warm start of the next solve, stays unfiltered).
+  double bem_filter_hz = 0.0;
   double rate_hz = 400.0;                 ///< control rate (step period for the filter)
   std::vector<int> balance_coords;        ///< PEIC: indices of q_au within q_a (m entries), eq. (23)
   /// With a GP: the solve of the unactuated rows (see the file comment).
@@ -87,7 +94,14 @@ struct ControllerData {
   VecNd var;                        ///< GP variances, all channels (Sigma_a then Sigma_u)
   VecNd kp1, kd1, kp2, kd2;         ///< scheduled gains of this step
   VecNd v_ext;                      ///< eq. (19)
-  VecNd qe, qe_prev, qe_dot;        ///< BEM estimate eq. (20), its previous value, its derivative estimate
+  VecNd qe, qe_prev, qe_dot;        ///< BEM estimate eq. (20) as eq. (21) uses it, its previous value, its derivative
+  VecNd qe_solve;                   ///< the solver's last solution of eq. (20) (warm start; qe = qe_solve unless filtered)
+  VecNd qe_ddot;                    ///< qddot_u^e used in eq. (21) (kReference; else 0)
+  VecNd qe_ref[3];                  ///< kReference: the BEM along the reference at t - h, t, t + h
+  VecNd ref_q, ref_qd, ref_qa, ref_qda, ref_qdda;  ///< kReference scratch
+  double ref_t = 0.0;               ///< kReference: t of qe_ref[1]
+  bool ref_started = false;
+  long ref_bem_failures = 0;        ///< kReference: reference BEM solves that failed (last value kept)
   VecNd e_u;                        ///< ehat_u = q_u - qhat_u^e
   VecNd v_u_int;                    ///< eq. (21)
   VecNd qdd_cmd;                    ///< qdd* (all coordinates)
@@ -132,22 +146,30 @@ class BalanceController {
     // eq. (19)
     d.v_ext = d.qdda_ref - d.kp1.cwiseProduct(d.e_a) - d.kd1.cwiseProduct(d.ed_a);
     // eq. (20), warm-started from the last estimate
-    d.bem = solve_bem(model_, cfg_.bem, s.q, s.qd, d.v_ext, d.qe);
+    d.bem = solve_bem(model_, cfg_.bem, s.q, s.qd, d.v_ext, d.qe_solve);
     if (!d.bem.ok) ++d.bem_failures;
     if (d.bem.timed_out) ++d.bem_timeouts;
+    if (cfg_.bem_filter_hz > 0.0 && d.started) {
+      const double a = std::exp(-2.0 * M_PI * cfg_.bem_filter_hz / cfg_.rate_hz);
+      d.qe = a * d.qe + (1.0 - a) * d.qe_solve;
+    } else {
+      d.qe = d.qe_solve;
+    }
     // BEM derivative used in eq. (21)
     if (cfg_.bem_derivative == BemDerivative::kFiltered && d.started) {
       const double dt = 1.0 / cfg_.rate_hz;
       const double a = std::exp(-2.0 * M_PI * cfg_.bem_derivative_cutoff_hz * dt);
       d.qe_dot = a * d.qe_dot + (1.0 - a) * (d.qe - d.qe_prev) / dt;
+    } else if (cfg_.bem_derivative == BemDerivative::kReference) {
+      reference_bem_derivatives(t, d);
     } else {
       d.qe_dot.setZero(m);
     }
     d.qe_prev = d.qe;
     d.started = true;
-    // eq. (21); qddot_u^e is neglected
+    // eq. (21); qddot_u^e = 0 unless kReference
     d.e_u = s.q.tail(m) - d.qe;
-    d.v_u_int = -d.kp2.cwiseProduct(d.e_u) - d.kd2.cwiseProduct(s.qd.tail(m) - d.qe_dot);
+    d.v_u_int = d.qe_ddot - d.kp2.cwiseProduct(d.e_u) - d.kd2.cwiseProduct(s.qd.tail(m) - d.qe_dot);
     // law-specific qdd*, then u = [Dbar qdd* + H^gp]_a
     d.qdd_cmd.resize(N);
     if (model_.has_residual() && cfg_.gp_solve == GpSolve::kNewton) {
@@ -178,6 +200,14 @@ class BalanceController {
     ControllerData& d = data_;
     d = ControllerData{};
     d.qe.setZero(m);
+    d.qe_solve.setZero(m);
+    d.qe_ddot.setZero(m);
+    for (VecNd& v : d.qe_ref) v.setZero(m);
+    d.ref_q.setZero(N);
+    d.ref_qd.setZero(N);
+    d.ref_qa.setZero(n);
+    d.ref_qda.setZero(n);
+    d.ref_qdda.setZero(n);
     d.qe_prev.setZero(m);
     d.qe_dot.setZero(m);
     d.qdd_gp.setZero(N);
@@ -190,6 +220,42 @@ class BalanceController {
   }
 
   const ControllerData& data() const { return data_; }
+
+ private:
+  /// kReference: qe^d(t) from eq. (20) along the reference, one solve per step at
+  /// t + h (warm-started), derivatives by central differences over t - h, t, t + h.
+  void reference_bem_derivatives(double t, ControllerData& d) noexcept {
+    const int n = model_.n(), m = model_.m();
+    const double h = 1.0 / cfg_.rate_hz;
+    auto solve_at = [&](double tau, VecNd& qe) {
+      cfg_.reference.eval(tau, d.ref_qa, d.ref_qda, d.ref_qdda);
+      d.ref_q.head(n) = d.ref_qa;
+      d.ref_qd.head(n) = d.ref_qda;
+      d.ref_q.tail(m).setZero();
+      d.ref_qd.tail(m).setZero();
+      if (!solve_bem(model_, cfg_.bem, d.ref_q, d.ref_qd, d.ref_qdda, qe).ok) ++d.ref_bem_failures;
+    };
+    if (d.ref_started && std::abs(t - (d.ref_t + h)) < 0.25 * h) {
+      d.qe_ref[0] = d.qe_ref[1];
+      d.qe_ref[1] = d.qe_ref[2];
+      // warm start (and the value kept if the solve fails): the linear extrapolation
+      d.qe_ref[2] = 2.0 * d.qe_ref[1] - d.qe_ref[0];
+      solve_at(t + h, d.qe_ref[2]);
+    } else {  // first step or a jump in t: a fresh history
+      d.qe_ref[1] = d.qe_solve;
+      solve_at(t, d.qe_ref[1]);
+      d.qe_ref[0] = d.qe_ref[1];
+      solve_at(t - h, d.qe_ref[0]);
+      d.qe_ref[2] = d.qe_ref[1];
+      solve_at(t + h, d.qe_ref[2]);
+      d.ref_started = true;
+    }
+    d.ref_t = t;
+    d.qe_dot = (d.qe_ref[2] - d.qe_ref[0]) / (2.0 * h);
+    d.qe_ddot = (d.qe_ref[2] - 2.0 * d.qe_ref[1] + d.qe_ref[0]) / (h * h);
+  }
+
+ public:
   const ControllerConfig& config() const { return cfg_; }
   const RobotModel& robot_model() const { return model_; }
   virtual ControlLaw law() const = 0;
@@ -249,11 +315,12 @@ class BalanceController {
     const int k = row_unknowns(d, idx);
     model_.model().bias(s.q, s.qd, d.Hbar);
     for (int j = 0; j < k; ++j) d.qdd_cmd[idx[j]] = d.qdd_gp[idx[j]];  // warm start: the last qdd*
-    Jet1 xj[3 * kMaxDof];
-    for (int i = 0; i < N; ++i) {
-      xj[i] = Jet1(s.q[i]);
-      xj[N + i] = Jet1(s.qd[i]);
-    }
+    // mu_u and dmu_u/dz with only qdd_z free in x = (q, qd, qdd*): the rest is fixed for the solve
+    int free[kMaxDof];
+    double zf[kMaxDof], grad[kMaxDof];
+    fill_x(s, d.qdd_cmd, d.x);
+    for (int j = 0; j < k; ++j) free[j] = 2 * N + idx[j];
+    model_.residual()->fix_inputs(d.x, free, k, n, N);
     // sigma_max(Dbar_{u,z}) for the singularity test (m <= 2: closed form of S = A A^T)
     auto sym_eigs = [m](const MatNd& S, double& lmin, double& lmax) {
       if (m == 1) {
@@ -278,7 +345,7 @@ class BalanceController {
     int it = 0;
     for (;; ++it) {
       // g and J at the current qdd*
-      for (int i = 0; i < N; ++i) xj[2 * N + i] = Jet1(d.qdd_cmd[i]);
+      for (int j = 0; j < k; ++j) zf[j] = d.qdd_cmd[idx[j]];
       double scale = 1.0;
       gnorm = 0.0;
       for (int i = 0; i < m; ++i) {
@@ -287,13 +354,8 @@ class BalanceController {
           gi += d.D(n + i, j) * d.qdd_cmd[j];
           dq += std::abs(d.D(n + i, j) * d.qdd_cmd[j]);
         }
-        for (int j = 0; j < k; ++j) {
-          xj[2 * N + idx[j]].v[0] = 1.0;
-          const Jet1 mu = model_.residual()->mean_channel(n + i, xj);
-          xj[2 * N + idx[j]].v[0] = 0.0;
-          if (j == 0) gi += mu.a;
-          J(i, j) = Dz(i, j) + mu.v[0];
-        }
+        gi += model_.residual()->mean_free(n + i, zf, grad);
+        for (int j = 0; j < k; ++j) J(i, j) = Dz(i, j) + grad[j];
         g[i] = gi;
         gnorm = std::max(gnorm, std::abs(gi));
         scale = std::max(scale, 1.0 + dq + std::abs(d.Hbar[n + i]));

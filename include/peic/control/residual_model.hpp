@@ -28,7 +28,55 @@ class ResidualModel {
   virtual double mean_channel(int channel, const double* x) const noexcept = 0;
   virtual Jet1 mean_channel(int channel, const Jet1* x) const noexcept = 0;
   virtual Jet2 mean_channel(int channel, const Jet2* x) const noexcept = 0;
+
+  /// Queries of channels [c0, c1) in which only the inputs x[free[0..k)] change (the BEM: q_u,
+  /// eq. (20); the Newton row solve: qdd_z); the other inputs keep their values in x (k <= kMaxDof).
+  /// The default keeps a copy of x for mean_free; GpResidual precomputes their part of the kernel.
+  virtual void fix_inputs(const double* x, const int* free, int k, int c0, int c1) noexcept {
+    (void)c0;
+    (void)c1;
+    for (int i = 0; i < 3 * dof(); ++i) fixed_x_[i] = x[i];
+    for (int j = 0; j < k; ++j) free_[j] = free[j];
+    num_free_ = k;
+  }
+  /// Mean of channel c (prepared by fix_inputs) with the free inputs at xf, and d mean / d xf
+  /// into grad (k entries). The default: one Jet1 evaluation per free input.
+  virtual double mean_free(int c, const double* xf, double* grad) noexcept {
+    Jet1 xj[3 * kMaxDof];
+    for (int i = 0; i < 3 * dof(); ++i) xj[i] = Jet1(fixed_x_[i]);
+    for (int j = 0; j < num_free_; ++j) xj[free_[j]] = Jet1(xf[j]);
+    double mean = 0.0;
+    for (int j = 0; j < num_free_; ++j) {
+      xj[free_[j]].v[0] = 1.0;
+      const Jet1 mu = mean_channel(c, xj);
+      xj[free_[j]].v[0] = 0.0;
+      mean = mu.a;
+      grad[j] = mu.v[0];
+    }
+    return num_free_ > 0 ? mean : mean_channel(c, fixed_x_);
+  }
+
+ private:
+  double fixed_x_[3 * kMaxDof] = {};
+  int free_[3 * kMaxDof] = {};
+  int num_free_ = 0;
 };
+
+/// Value part of a double or a Jet.
+inline double value_of(double x) noexcept { return x; }
+template <int N>
+double value_of(const ceres::Jet<double, N>& x) noexcept {
+  return x.a;
+}
+
+/// The double or Jet with value `val` and derivative sum_j grad[j] d xf[j] (chain rule).
+inline double with_gradient(double val, const double*, const double*, int) noexcept { return val; }
+template <int N>
+ceres::Jet<double, N> with_gradient(double val, const double* grad, const ceres::Jet<double, N>* xf, int k) noexcept {
+  ceres::Jet<double, N> r(val);
+  for (int j = 0; j < k; ++j) r.v += grad[j] * xf[j].v;
+  return r;
+}
 
 /// CRTP helper: implements the three mean_channel overloads with Derived's
 /// template <class T> T mean_channel_t(int channel, const T* x) const.

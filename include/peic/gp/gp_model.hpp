@@ -86,11 +86,19 @@ class GpModel {
 class GpWorkspace {
  public:
   explicit GpWorkspace(const GpModel& model)
-      : dx(model.input_dim()), u(model.input_dim()), e(model.max_basis()), t(model.max_basis()) {}
+      : dx(model.input_dim()),
+        u(model.input_dim()),
+        e(model.max_basis()),
+        t(model.max_basis()),
+        d_fixed(model.max_basis(), model.num_outputs()) {}
   Eigen::VectorXd dx;  ///< x - x_offset
   Eigen::VectorXd u;   ///< sqrt(W)(x - x_offset)
   Eigen::VectorXd e;   ///< exp(-1/2 |u - b_j|^2)
   Eigen::VectorXd t;   ///< scratch
+  // fix_inputs / mean_free (predict.hpp): queries in which only a few inputs change
+  Eigen::MatrixXd d_fixed;      ///< M x channels: |u - b_j|^2 over the fixed inputs
+  int free_idx[kMaxInputDim] = {};  ///< the inputs that change
+  int num_free = 0;
 };
 
 }  // namespace peic::gp

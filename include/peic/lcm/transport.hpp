@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <climits>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -61,7 +62,45 @@ struct ListenerCounters {
   std::atomic<std::uint64_t> malformed{0};       // undecodable or wrong dimensions: dropped
   std::atomic<std::uint64_t> non_finite{0};      // states: passed on as invalid; commands: dropped
   std::atomic<std::uint64_t> other_sender{0};    // ignored
-  std::atomic<std::uint64_t> out_of_order{0};    // older or repeated sequence: ignored
+  std::atomic<std::uint64_t> out_of_order{0};    // older, repeated or implausibly far sequence: ignored
+  std::atomic<std::uint64_t> resyncs{0};         // the stream taken up again after a sequence break (SequenceGate)
+};
+
+/// The sequence check of one stream. Accepts a sequence after the last accepted
+/// one (or equal to it, where repeats are allowed) by at most max_jump; ignores
+/// the rest. A corrupted sequence (a flipped bit) or a restarted sender cannot
+/// lock the receiver out: `resync` consecutive ignored messages that continue
+/// one another (each after the previous, within max_jump) are taken as the
+/// stream. Real-time safe.
+class SequenceGate {
+ public:
+  explicit SequenceGate(bool allow_repeat, std::int64_t max_jump = 1000, int resync = 3) noexcept
+      : allow_repeat_(allow_repeat), max_jump_(max_jump), resync_(resync) {}
+  /// true: accept (and *resynced tells whether this took up a new stream).
+  bool accept(std::int64_t seq, bool* resynced = nullptr) noexcept {
+    if (resynced) *resynced = false;
+    const bool after = seq > last_ || (allow_repeat_ && seq == last_);
+    if (last_ == kNone || (after && seq - last_ <= max_jump_)) {
+      last_ = seq;
+      run_ = 0;
+      return true;
+    }
+    run_ = (run_ > 0 && seq > rejected_ && seq - rejected_ <= max_jump_) ? run_ + 1 : 1;
+    rejected_ = seq;
+    if (run_ < resync_) return false;
+    last_ = seq;
+    run_ = 0;
+    if (resynced) *resynced = true;
+    return true;
+  }
+
+ private:
+  static constexpr std::int64_t kNone = INT64_MIN;
+  bool allow_repeat_;
+  std::int64_t max_jump_;
+  int resync_;
+  std::int64_t last_ = kNone, rejected_ = 0;
+  int run_ = 0;
 };
 
 /// Owns an LCM instance and the thread that receives for it.
@@ -101,7 +140,7 @@ class StateListener {
  private:
   int expected_joints_;
   std::int32_t sender_id_;
-  std::int64_t last_sequence_ = -1;
+  SequenceGate sequence_{false};
   lcmt_robot_state msg_;
   rt::LatestValue<StateSample> box_;
   ListenerCounters counters_;
@@ -118,7 +157,7 @@ class CommandListener {
  private:
   int expected_inputs_;
   std::int32_t sender_id_;
-  std::int64_t last_sequence_ = -1;
+  SequenceGate sequence_{true};  // commands echo the state's sequence: a re-sent answer repeats it
   lcmt_robot_command msg_;
   rt::LatestValue<CommandSample> box_;
   ListenerCounters counters_;

@@ -1,0 +1,238 @@
+// Numerical robustness of GP training and prediction (hardening issue, part 5):
+// degenerate data sets - duplicate inputs, near-collinear inputs, constant
+// targets, a single outlier of 1e6, a 1e-12 noise floor (and all-identical
+// inputs) - for the exact GP and
+// the sparse (SoD, VFE) GPs, with and without normalization. Training either
+// succeeds with finite, positive hyperparameters or throws a peic::Error with a
+// message; prediction never returns NaN/Inf or a negative variance.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "peic/core/error.hpp"
+#include "peic/gp/predict.hpp"
+#include "peic/gp/train.hpp"
+
+using namespace peic::gp;
+
+namespace {
+
+struct Data {
+  Eigen::MatrixXd X, Y;
+};
+
+Eigen::VectorXd smooth(const Eigen::MatrixXd& X) {
+  Eigen::VectorXd y(X.rows());
+  for (Eigen::Index r = 0; r < X.rows(); ++r) y[r] = std::sin(X(r, 0)) + 0.5 * std::cos(X.row(r).sum());
+  return y;
+}
+
+Eigen::MatrixXd uniform(int N, int nx, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  Eigen::MatrixXd X(N, nx);
+  for (int r = 0; r < N; ++r)
+    for (int i = 0; i < nx; ++i) X(r, i) = u(rng);
+  return X;
+}
+
+Eigen::VectorXd noise(int N, double sd, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, sd);
+  Eigen::VectorXd e(N);
+  for (int r = 0; r < N; ++r) e[r] = n(rng);
+  return e;
+}
+
+// Every input 1..4 times, targets with and without their own noise.
+Data duplicate_inputs() {
+  const Eigen::MatrixXd base = uniform(30, 2, 1);
+  Data d;
+  d.X.resize(75, 2);
+  for (int r = 0; r < 75; ++r) d.X.row(r) = base.row(r % 30);
+  d.Y.resize(75, 2);
+  d.Y.col(0) = smooth(d.X);                          // exact repeats
+  d.Y.col(1) = smooth(d.X) + noise(75, 0.05, 2);     // noisy repeats
+  return d;
+}
+
+// Second input = first input + 1e-9 noise: a rank-1 design in 2-D.
+Data near_collinear() {
+  Data d;
+  d.X = uniform(60, 2, 3);
+  d.X.col(1) = d.X.col(0) + noise(60, 1e-9, 4);
+  d.Y.resize(60, 1);
+  d.Y.col(0) = smooth(d.X) + noise(60, 0.01, 5);
+  return d;
+}
+
+Data constant_targets() {
+  Data d;
+  d.X = uniform(50, 2, 6);
+  d.Y = Eigen::MatrixXd::Constant(50, 2, 3.0);
+  d.Y.col(1).setZero();  // all zero as well
+  return d;
+}
+
+Data single_outlier() {
+  Data d;
+  d.X = uniform(60, 2, 7);
+  d.Y.resize(60, 1);
+  d.Y.col(0) = smooth(d.X) + noise(60, 0.01, 8);
+  d.Y(17, 0) = 1e6;
+  return d;
+}
+
+// Noise-free targets up to a 1e-12 floor: the likelihood pushes vartheta^2 to ~0.
+Data noise_floor() {
+  Data d;
+  d.X = uniform(60, 2, 9);
+  d.Y.resize(60, 1);
+  d.Y.col(0) = smooth(d.X) + noise(60, 1e-12, 10);
+  return d;
+}
+
+// The extreme of duplicates: every row the same input, noisy targets.
+Data identical_inputs() {
+  Data d;
+  d.X = Eigen::MatrixXd::Constant(40, 2, 0.3);
+  d.Y.resize(40, 1);
+  d.Y.col(0) = Eigen::VectorXd::Constant(40, 1.0) + noise(40, 0.1, 11);
+  return d;
+}
+
+struct Case {
+  const char* name;
+  Data (*make)();
+};
+const Case kCases[] = {{"duplicate_inputs", duplicate_inputs},
+                       {"near_collinear", near_collinear},
+                       {"constant_targets", constant_targets},
+                       {"single_outlier", single_outlier},
+                       {"noise_floor", noise_floor},
+                       {"identical_inputs", identical_inputs}};
+
+struct Param {
+  Case data;
+  SparseMethod method;
+  bool normalize;
+};
+
+std::string param_name(const ::testing::TestParamInfo<Param>& p) {
+  return std::string(p.param.data.name) + "_" + to_string(p.param.method) + (p.param.normalize ? "_normalized" : "_raw");
+}
+
+std::vector<Param> all_params() {
+  std::vector<Param> out;
+  for (const Case& c : kCases)
+    for (SparseMethod m : {SparseMethod::kNone, SparseMethod::kSoD, SparseMethod::kVfe})
+      for (bool n : {false, true}) out.push_back({c, m, n});
+  return out;
+}
+
+void expect_sane_hyper(const GpModel& model) {
+  for (int c = 0; c < model.num_outputs(); ++c) {
+    const ChannelHyper& h = model.hyper(c);
+    SCOPED_TRACE("channel " + std::to_string(c));
+    EXPECT_TRUE(h.lengthscales.allFinite());
+    EXPECT_TRUE((h.lengthscales.array() > 0).all());
+    EXPECT_TRUE(std::isfinite(h.signal_var) && h.signal_var > 0) << h.signal_var;
+    EXPECT_TRUE(std::isfinite(h.noise_var) && h.noise_var > 0) << h.noise_var;
+    EXPECT_TRUE(model.channel(c).alpha.allFinite());
+    EXPECT_TRUE(model.channel(c).var_factor.allFinite());
+    EXPECT_TRUE(std::isfinite(model.channel(c).jitter) && model.channel(c).jitter >= 0);
+  }
+}
+
+// At the training inputs, between them, far away and at the origin.
+void expect_sane_predictions(const GpModel& model, const Eigen::MatrixXd& X) {
+  Eigen::MatrixXd Q(X.rows() + 4, X.cols());
+  Q.topRows(X.rows()) = X;
+  Q.row(X.rows()).setZero();
+  Q.row(X.rows() + 1) = 0.5 * (X.row(0) + X.row(1));
+  Q.row(X.rows() + 2).setConstant(1e3);
+  Q.row(X.rows() + 3).setConstant(-1e8);
+  GpWorkspace ws(model);
+  Eigen::VectorXd mean(model.num_outputs()), var(model.num_outputs());
+  for (Eigen::Index r = 0; r < Q.rows(); ++r) {
+    predict(model, ws, Q.row(r).transpose(), mean, var);
+    for (int c = 0; c < model.num_outputs(); ++c) {
+      ASSERT_TRUE(std::isfinite(mean[c])) << "query " << r << " channel " << c;
+      ASSERT_TRUE(std::isfinite(var[c]) && var[c] >= 0.0) << "query " << r << " channel " << c << ": " << var[c];
+      ASSERT_LE(var[c], model.hyper(c).signal_var * (1.0 + 1e-9));  // never above the prior variance
+      double m1 = 0, v1 = 0;
+      predict_channel(model, ws, c, Q.row(r).transpose(), m1, v1);
+      ASSERT_TRUE(std::isfinite(m1) && std::isfinite(v1) && v1 >= 0.0);
+    }
+  }
+}
+
+FitOptions options(const Param& p) {
+  FitOptions o;
+  o.sparse = p.method;
+  o.num_basis = 20;
+  o.restarts = 2;
+  o.max_iterations = 60;
+  o.vfe_max_iterations = 30;
+  o.normalize_inputs = o.normalize_targets = p.normalize;
+  return o;
+}
+
+class GpRobustness : public ::testing::TestWithParam<Param> {};
+
+TEST_P(GpRobustness, TrainsSanelyOrFailsClearly) {
+  const Param& p = GetParam();
+  const Data d = p.data.make();
+  try {
+    const GpModel model = fit(d.X, d.Y, options(p));
+    for (int c = 0; c < model.num_outputs(); ++c)
+      std::printf("channel %d: M %d, sf2 %.3g, noise %.3g, jitter %.3g, min lengthscale %.3g, max %.3g\n", c,
+                  model.num_basis(c), model.hyper(c).signal_var, model.hyper(c).noise_var, model.channel(c).jitter,
+                  model.hyper(c).lengthscales.minCoeff(), model.hyper(c).lengthscales.maxCoeff());
+    expect_sane_hyper(model);
+    expect_sane_predictions(model, d.X);
+    if (std::string(p.data.name) == "constant_targets") {  // the constant is what it learns
+      GpWorkspace ws(model);
+      Eigen::VectorXd mean(model.num_outputs()), var(model.num_outputs());
+      for (Eigen::Index r = 0; r < d.X.rows(); ++r) {
+        predict(model, ws, d.X.row(r).transpose(), mean, var);
+        for (int c = 0; c < model.num_outputs(); ++c) ASSERT_NEAR(mean[c], d.Y(r, c), 1e-3) << "row " << r;
+      }
+    }
+  } catch (const peic::Error& e) {
+    EXPECT_GT(std::string(e.what()).size(), 10u);
+    RecordProperty("refused", e.what());
+    std::printf("refused with: %s\n", e.what());
+  }
+}
+
+// The same data with given (not optimized) hyperparameters at the extremes:
+// a 1e-12 noise variance, and a signal variance tiny against the targets.
+TEST_P(GpRobustness, FixedExtremeHyperparameters) {
+  const Param& p = GetParam();
+  const Data d = p.data.make();
+  for (double noise_var : {1e-12, 1e-30}) {
+    FitOptions o = options(p);
+    o.optimize = false;
+    ChannelHyper h;
+    h.lengthscales = Eigen::VectorXd::Constant(d.X.cols(), 0.7);
+    h.signal_var = 1.0;
+    h.noise_var = noise_var;
+    o.initial_hyper.assign(static_cast<std::size_t>(d.Y.cols()), h);
+    SCOPED_TRACE("noise_var " + std::to_string(noise_var));
+    try {
+      const GpModel model = fit(d.X, d.Y, o);
+      expect_sane_hyper(model);
+      expect_sane_predictions(model, d.X);
+    } catch (const peic::Error& e) {
+      EXPECT_GT(std::string(e.what()).size(), 10u);
+      std::printf("refused with: %s\n", e.what());
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Degenerate, GpRobustness, ::testing::ValuesIn(all_params()), param_name);
+
+}  // namespace
