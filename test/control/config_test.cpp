@@ -1,6 +1,7 @@
 // The experiment-config loader: the shipped configs load; an unknown key, a
 // missing field and a wrong type each throw peic::FileError naming file and key.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 
@@ -42,7 +43,10 @@ std::string variant(const std::string& from, const std::string& to) {
   const auto p = s.find(from);
   EXPECT_NE(p, std::string::npos) << from;
   s.replace(p, from.size(), to);
-  const std::string path = std::string(PEIC_BINARY_DIR) + "/config_test_variant.yaml";
+  // one file per process and call: ctest runs the cases of this file in parallel processes
+  static int calls = 0;
+  const std::string path = std::string(PEIC_BINARY_DIR) + "/config_test_variant_" + std::to_string(::getpid()) + "_" +
+                           std::to_string(++calls) + ".yaml";
   std::ofstream(path) << s;
   return path;
 }

@@ -8,6 +8,7 @@
 // itself (collection on the physical PEIC + sum-of-sines torque, GP fit with
 // the given seed) and loads the saved model as the controller would.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -97,7 +98,8 @@ std::string learned_model(std::uint64_t seed) {
   EXPECT_EQ(rep.model.num_outputs(), 3);
   const std::string dir = std::string(PEIC_BINARY_DIR) + "/test_output";
   std::filesystem::create_directories(dir);
-  const std::string file = dir + "/leg_gp_test_seed" + std::to_string(seed) + ".gpm";
+  // per process: ctest runs the cases in parallel processes, each learning its own model
+  const std::string file = dir + "/leg_gp_test_seed" + std::to_string(seed) + "_" + std::to_string(::getpid()) + ".gpm";
   gp::save_model(rep.model, file);
   std::printf("  seed %llu: collection %.1f s, training %.1f s (wall), N = %ld, M <= %d\n",
               static_cast<unsigned long long>(seed), rep.collect_seconds, rep.train_seconds, long(rep.train.X.rows()),
