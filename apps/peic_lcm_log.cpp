@@ -14,7 +14,8 @@ namespace {
 const char* kUsage =
     "usage: peic_lcm_log LOGFILE [--summary] [--channel NAME]\n"
     "Decodes an LCM log of peic traffic with the generated types.\n"
-    "  (default)       CSV: log_us,channel,type,status,utime,sequence,mode_or_status,values...\n"
+    "  (default)       CSV: log_us,channel,type,status,utime,sequence,mode_or_status,sender_us,values...\n"
+    "                  (sender_us: a command's controller_utime, the controller's monotonic clock)\n"
     "                  type is state|command|status|unknown; status is the decoder's verdict\n"
     "  --summary       one line per channel: events, decoded, malformed, by type\n"
     "  --channel NAME  only this channel\n"
@@ -40,7 +41,7 @@ int main(int argc, char** argv) {
   const bool summary = args.has("summary");
   const std::string only = args.str("channel");
   std::map<std::string, Count> counts;
-  if (!summary) std::printf("log_us,channel,type,status,utime,sequence,mode_or_status,values\n");
+  if (!summary) std::printf("log_us,channel,type,status,utime,sequence,mode_or_status,sender_us,values\n");
   peic::lcmt_robot_state st;
   peic::lcmt_robot_command cmd;
   peic::lcmt_controller_status tel;
@@ -54,20 +55,21 @@ int main(int argc, char** argv) {
     char line[1024] = "";
     if ((s = peic::lcm::decode_state(ev->data, ev->datalen, st)) != peic::lcm::DecodeStatus::kMalformed) {
       type = "state";
-      int len = std::snprintf(line, sizeof(line), "%lld,%lld,%d,", static_cast<long long>(st.utime),
+      int len = std::snprintf(line, sizeof(line), "%lld,%lld,%d,,", static_cast<long long>(st.utime),
                               static_cast<long long>(st.sequence), st.status);
       for (std::size_t i = 0; i < st.position.size() && len < 900; ++i) len += std::snprintf(line + len, sizeof(line) - len, "%s%.9g", i ? " " : "", st.position[i]);
     } else if ((s = peic::lcm::decode_command(ev->data, ev->datalen, cmd)) != peic::lcm::DecodeStatus::kMalformed) {
       type = "command";
-      int len = std::snprintf(line, sizeof(line), "%lld,%lld,%d,", static_cast<long long>(cmd.utime),
-                              static_cast<long long>(cmd.sequence), cmd.mode);
+      int len = std::snprintf(line, sizeof(line), "%lld,%lld,%d,%lld,", static_cast<long long>(cmd.utime),
+                              static_cast<long long>(cmd.sequence), cmd.mode,
+                              static_cast<long long>(cmd.controller_utime));
       for (std::size_t i = 0; i < cmd.input.size() && len < 900; ++i) len += std::snprintf(line + len, sizeof(line) - len, "%s%.9g", i ? " " : "", cmd.input[i]);
     } else if ((s = peic::lcm::decode_status(ev->data, ev->datalen, tel)) != peic::lcm::DecodeStatus::kMalformed) {
       type = "status";
-      std::snprintf(line, sizeof(line), "%lld,%lld,%d,%.3f", static_cast<long long>(tel.utime),
+      std::snprintf(line, sizeof(line), "%lld,%lld,%d,,%.3f", static_cast<long long>(tel.utime),
                     static_cast<long long>(tel.sequence), tel.safety_flags, tel.step_us);
     } else {
-      std::snprintf(line, sizeof(line), ",,,");
+      std::snprintf(line, sizeof(line), ",,,,");
     }
     ++c.types[type];
     if (s == peic::lcm::DecodeStatus::kOk) ++c.ok; else ++c.bad;

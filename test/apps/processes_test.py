@@ -36,7 +36,7 @@ def read_csv(path):
 def decode_log(path):
     out = subprocess.run([tool("peic_lcm_log"), path], capture_output=True, text=True, check=True).stdout
     rows = list(csv.reader(out.splitlines()))
-    return [dict(zip(rows[0], r[:7] + [",".join(r[7:])])) for r in rows[1:]]
+    return [dict(zip(rows[0], r[:8] + [",".join(r[8:])])) for r in rows[1:]]
 
 
 class Run:
@@ -205,11 +205,17 @@ class Faults(unittest.TestCase):
             self.assertEqual(ctl_rc, 3, run.text("ctl.err"))
             self.assertIn("stale", run.text("ctl.err"))
             events = decode_log(run.files["log.lcm"])
-            last_state = max(int(e["log_us"]) for e in events if e["type"] == "state")
-            safe = [int(e["log_us"]) for e in events
-                    if e["type"] == "command" and int(e["mode_or_status"]) != 0 and int(e["log_us"]) > last_state]
+            # On the controller's own clock (the commands' controller_utime), not the logger's
+            # receive times, which a descheduled lcm-logger delays: from the command answering the
+            # last state (sent one phase offset, 0.3 ms, after that state came) to the first zero one.
+            last_seq = max(int(e["sequence"]) for e in events if e["type"] == "state")
+            answered = [int(e["sender_us"]) for e in events
+                        if e["type"] == "command" and int(e["sequence"]) == last_seq and int(e["mode_or_status"]) == 0]
+            self.assertTrue(answered, "the last state was not answered")
+            safe = [int(e["sender_us"]) for e in events
+                    if e["type"] == "command" and int(e["mode_or_status"]) != 0 and int(e["sender_us"]) > min(answered)]
             self.assertTrue(safe, "no safe command after the plant died")
-            delay_ms = (min(safe) - last_state) / 1e3
+            delay_ms = (min(safe) - min(answered)) / 1e3 + 0.3
             print(f"first zero command {delay_ms:.2f} ms after the last state (3 periods = 7.5 ms)")
             self.assertLessEqual(delay_ms, 7.5)
             self.assertTrue(run.json("ctl.json")["safe_stops"] >= 1)
