@@ -58,13 +58,18 @@ class Link {
  public:
   Link(lcm::LCM& in, lcm::LCM& out, std::string channel, const Faults& f, std::mt19937_64& rng)
       : out_(out), channel_(std::move(channel)), f_(f), rng_(rng) {
-    in.subscribe(channel_, &Link::on_message, this);
+    // C API with a plain function: see src/lcm/transport.cpp (GCC's vptr sanitizer).
+    lcm_subscribe(in.getUnderlyingLCM(), channel_.c_str(), &Link::dispatch, this);
   }
 
-  void on_message(const lcm::ReceiveBuffer* rb, const std::string&) {
+  static void dispatch(const lcm_recv_buf_t* rb, const char*, void* self) {
+    static_cast<Link*>(self)->on_message(rb->data, rb->data_size);
+  }
+
+  void on_message(const void* data, std::uint32_t size) {
     ++c_.received;
-    const auto* p = static_cast<const std::uint8_t*>(rb->data);
-    std::vector<std::uint8_t> bytes(p, p + rb->data_size);
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    std::vector<std::uint8_t> bytes(p, p + size);
     if (chance(f_.drop)) {
       ++c_.dropped;
       return;

@@ -38,6 +38,9 @@ const char* kUsage =
     "  --rt-policy POLICY    --realtime: ignore | preferred (default: SCHED_FIFO 70 if permitted) | required\n"
     "  --duration S          plant time to run (default: the config's duration_s)\n"
     "  --watchdog-ms MS      no fresh command for this long -> input zero, flagged (default 20; lockstep 1000)\n"
+    "  --stall-ms MS         --realtime: a physics step this late means the host itself stalled (default 10)\n"
+    "  --stall-policy P      --realtime: pause (default: the simulated world stops while its host is frozen) |\n"
+    "                        catch-up (simulate the frozen time at once, with the input of that moment)\n"
     "  --exit-after-silence S  lockstep: exit 3 when no command came for this long (default 5)\n"
     "  --lcm-url URL         (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152)\n"
     "  --state-channel NAME  (default PEIC_STATE)   --command-channel NAME (default PEIC_COMMAND)\n"
@@ -65,7 +68,8 @@ struct TruthRow {
 int main(int argc, char** argv) {
   peic::cli::Args args(argc, argv, kUsage);
   args.allow({"config", "plant-model", "lockstep", "realtime", "duration", "watchdog-ms", "exit-after-silence",
-              "lcm-url", "state-channel", "command-channel", "sender-id", "controller-id", "truth-csv", "repo", "summary", "balance-limit", "inject-nan-at", "rt-policy"});
+              "lcm-url", "state-channel", "command-channel", "sender-id", "controller-id", "truth-csv", "repo", "summary", "balance-limit", "inject-nan-at", "rt-policy",
+              "stall-ms", "stall-policy"});
   if (args.has("lockstep") && args.has("realtime")) args.fail("--lockstep and --realtime exclude each other");
   const bool realtime = args.has("realtime");
   const std::string repo = peic::cli::data_root(args);
@@ -89,6 +93,17 @@ int main(int argc, char** argv) {
     const double watchdog_s = args.num("watchdog-ms", realtime ? 20.0 : 1000.0) * 1e-3;
     const auto watchdog_ns = static_cast<std::int64_t>(watchdog_s * 1e9);
     const double silence_s = args.num("exit-after-silence", 5.0);
+    // A host stall (VM descheduled, SMI) freezes this process and the
+    // controller alike. A real robot's physics would go on; the simulated
+    // world pauses instead, so that a freeze of the simulating host is not
+    // charged to the controller. A late controller alone still meets a plant
+    // on time (its watchdog zeroes the input). Stalls are counted (--summary).
+    const double stall_ms = args.num("stall-ms", 10.0);
+    if (!(stall_ms > 0)) args.fail("--stall-ms must be > 0");
+    const auto stall_ns = static_cast<std::int64_t>(stall_ms * 1e6);
+    const std::string stall_policy = args.str("stall-policy", "pause");
+    if (stall_policy != "pause" && stall_policy != "catch-up") args.fail("--stall-policy must be pause or catch-up");
+    const bool pause_on_stall = stall_policy == "pause";
     const std::int32_t sender_id = static_cast<std::int32_t>(args.integer("sender-id", 1));
     const std::string state_ch = args.str("state-channel", "PEIC_STATE");
     const std::string cmd_ch = args.str("command-channel", "PEIC_COMMAND");
@@ -160,14 +175,15 @@ int main(int argc, char** argv) {
       }
       return false;
     };
-    auto watchdog = [&] {
+    auto watchdog = [&]() -> bool {
       if (peic::rt::monotonic_ns() - last_cmd_ns > watchdog_ns) {
         if (!(status & peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT))
           std::fprintf(stderr, "peic_plant: no command for %.0f ms: input set to zero\n", watchdog_s * 1e3);
         u.setZero();
         status |= peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT;
-        ++watchdog_periods;
+        return true;
       }
+      return false;
     };
 
     if (realtime) {  // the simulated hardware keeps its own pace, as a real robot's firmware would
@@ -188,7 +204,10 @@ int main(int argc, char** argv) {
     std::int64_t periods_run = 0;
     const double balance_limit = args.num("balance-limit", cfg.balance_loss_limit);
     const auto substep_ns = static_cast<std::int64_t>(std::llround(plant.timestep() * 1e9));
-    const std::int64_t t_start_ns = peic::rt::monotonic_ns();
+    std::int64_t t_start_ns = peic::rt::monotonic_ns();
+    peic::rt::LatencyHistogram lateness;  // realtime: how late each physics step began
+    std::int64_t host_stalls = 0, stalled_ns = 0, longest_stall_ns = 0;
+    bool in_stall = false;
     for (std::int64_t k = 0; k < periods && !g_stop; ++k) {
       periods_run = k + 1;
       publish_state(k);
@@ -208,7 +227,7 @@ int main(int argc, char** argv) {
           std::this_thread::sleep_for(std::chrono::microseconds(10));
         }
         if (!answered) {
-          watchdog();
+          if (watchdog()) ++watchdog_periods;
           if (peic::rt::monotonic_ns() - last_cmd_ns > static_cast<std::int64_t>(silence_s * 1e9)) {
             std::fprintf(stderr, "peic_plant: controller silent for %.1f s at t = %.3f s: stopping\n", silence_s, k * T);
             exit_code = 3;
@@ -222,6 +241,7 @@ int main(int argc, char** argv) {
         // command takes effect at the next physics step after it arrives.
         // A late substep is caught up, not skipped: plant time stays locked to
         // the wall clock and states go out on the same grid every period.
+        bool zeroed = false;
         for (int j = 0; j < substeps; ++j) {
           const std::int64_t target = t_start_ns + (k * substeps + j + 1) * substep_ns;
           if (peic::rt::monotonic_ns() < target) {
@@ -229,11 +249,28 @@ int main(int argc, char** argv) {
             while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
             }
           }
+          const std::int64_t late_ns = peic::rt::monotonic_ns() - target;
+          lateness.record(late_ns * 1e-3);
+          const bool stalled = late_ns > stall_ns;
+          if (stalled && !in_stall) {  // a stall's onset (catch-up stays late for a while)
+            ++host_stalls;
+            stalled_ns += late_ns;
+            longest_stall_ns = std::max(longest_stall_ns, late_ns);
+            if (host_stalls <= 20)
+              std::fprintf(stderr, "peic_plant: host stall of %.1f ms at t = %.3f s: %s\n", late_ns * 1e-6, k * T,
+                           pause_on_stall ? "the world paused" : "caught up");
+            if (pause_on_stall) {
+              t_start_ns += late_ns;    // plant time resumes where it stopped
+              last_cmd_ns += late_ns;   // and so does the amplifier's watchdog
+            }
+          }
+          in_stall = stalled && !pause_on_stall;
           take_command(k);
-          watchdog();
+          zeroed |= watchdog();
           plant.set_input(u);
           plant.step(1);
         }
+        if (zeroed) ++watchdog_periods;
       }
       if (!diverged) {
         const Eigen::VectorXd qj = plant.q();
@@ -283,6 +320,14 @@ int main(int argc, char** argv) {
       std::fprintf(f, "  \"round_trip_us\": {\"count\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f},\n",
                    static_cast<unsigned long long>(round_trip.count()), round_trip.percentile(0.5), round_trip.percentile(0.99),
                    round_trip.percentile(0.999), round_trip.max());
+      if (realtime) {
+        std::fprintf(f, "  \"step_lateness_us\": {\"count\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f},\n",
+                     static_cast<unsigned long long>(lateness.count()), lateness.percentile(0.5), lateness.percentile(0.99),
+                     lateness.percentile(0.999), lateness.max());
+        std::fprintf(f, "  \"host_stalls\": {\"policy\": \"%s\", \"threshold_ms\": %.6g, \"count\": %lld, \"total_ms\": %.3f, \"longest_ms\": %.3f},\n",
+                     stall_policy.c_str(), stall_ms, static_cast<long long>(host_stalls), stalled_ns * 1e-6,
+                     longest_stall_ns * 1e-6);
+      }
       std::fprintf(f, "  \"exit_code\": %d\n}\n", exit_code);
       if (std::fclose(f) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) throw peic::FileError(path, "could not write");
     }

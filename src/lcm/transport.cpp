@@ -9,6 +9,24 @@
 
 namespace peic::lcm {
 
+namespace {
+// Listeners subscribe through LCM's C API with a plain function. LCM's C++
+// member-function subscribe dispatches through a pointer-to-member call that
+// GCC 12.2 compiles wrongly under -fsanitize=vptr (the handler gets this ==
+// nullptr; clang 14 and GCC without vptr are correct), which broke the
+// sanitizer build (README "Tests").
+template <class Listener>
+void dispatch(const lcm_recv_buf_t* rbuf, const char*, void* listener) {
+  static_cast<Listener*>(listener)->on_message(rbuf->data, static_cast<int>(rbuf->data_size));
+}
+
+template <class Listener>
+void subscribe(Node& node, const std::string& channel, Listener* listener) {
+  if (!lcm_subscribe(node.lcm().getUnderlyingLCM(), channel.c_str(), &dispatch<Listener>, listener))
+    throw Error("LCM could not subscribe to channel '" + channel + "'");
+}
+}  // namespace
+
 Node::Node(const std::string& url) : lcm_(std::make_unique<::lcm::LCM>(url)) {
   if (!lcm_->good())
     throw Error("LCM could not start on '" + url +
@@ -36,12 +54,12 @@ int Node::publish_raw(const std::string& channel, const void* data, int size) {
 
 StateListener::StateListener(Node& node, const std::string& channel, int expected_joints, std::int32_t sender_id)
     : expected_joints_(expected_joints), sender_id_(sender_id) {
-  node.lcm().subscribe(channel, &StateListener::on_message, this);
+  subscribe(node, channel, this);
 }
 
-void StateListener::on_message(const ::lcm::ReceiveBuffer* rbuf, const std::string&) {
+void StateListener::on_message(const void* data, int size) {
   const std::int64_t now = rt::monotonic_ns();
-  const DecodeStatus s = decode_state(rbuf->data, static_cast<int>(rbuf->data_size), msg_, expected_joints_);
+  const DecodeStatus s = decode_state(data, size, msg_, expected_joints_);
   if (s == DecodeStatus::kMalformed || s == DecodeStatus::kBadDimension) {
     counters_.malformed.fetch_add(1, std::memory_order_relaxed);
     return;
@@ -77,12 +95,12 @@ void StateListener::on_message(const ::lcm::ReceiveBuffer* rbuf, const std::stri
 
 CommandListener::CommandListener(Node& node, const std::string& channel, int expected_inputs, std::int32_t sender_id)
     : expected_inputs_(expected_inputs), sender_id_(sender_id) {
-  node.lcm().subscribe(channel, &CommandListener::on_message, this);
+  subscribe(node, channel, this);
 }
 
-void CommandListener::on_message(const ::lcm::ReceiveBuffer* rbuf, const std::string&) {
+void CommandListener::on_message(const void* data, int size) {
   const std::int64_t now = rt::monotonic_ns();
-  const DecodeStatus s = decode_command(rbuf->data, static_cast<int>(rbuf->data_size), msg_, expected_inputs_);
+  const DecodeStatus s = decode_command(data, size, msg_, expected_inputs_);
   if (s == DecodeStatus::kNonFinite) {
     counters_.non_finite.fetch_add(1, std::memory_order_relaxed);  // never applied
     return;

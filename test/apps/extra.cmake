@@ -13,6 +13,8 @@ set(_peic_proc_tests
   Faults.test_killed_plant_gives_zero_command_within_3_periods_and_exit
   Faults.test_killed_controller_plant_watchdog_zeroes_input
   Faults.test_garbage_on_both_channels_is_dropped_and_counted
+  HostStall.test_pause_keeps_the_world_with_its_host
+  HostStall.test_catch_up_simulates_the_frozen_time_with_zero_input
   FaultProxy.test_drop_1_percent_holds_and_stays_up
   FaultProxy.test_drop_10_percent_holds_and_stays_up
   FaultProxy.test_duplicates_and_reordering_are_ignored
@@ -23,7 +25,7 @@ foreach(t ${_peic_proc_tests})
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/processes_test.py
             --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} ${t})
   set(_labels integration)
-  if(t MATCHES "^Realtime|^Faults|^FaultProxy")
+  if(t MATCHES "^Realtime|^Faults|^FaultProxy|^HostStall")
     list(APPEND _labels timing)
     # real-time cases must not share the 2 cores with other tests
     set_tests_properties(processes.${t} PROPERTIES RUN_SERIAL TRUE)

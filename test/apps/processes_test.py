@@ -263,6 +263,45 @@ class Faults(unittest.TestCase):
             self.assertFalse(p["diverged"], p["diverge_reason"])
 
 
+class HostStall(unittest.TestCase):
+    """A frozen host: SIGSTOP the plant and the controller for 150 ms (as a VM stall
+    freezes both), Furuta at 400 Hz in real time. The plant sees its physics step
+    150 ms late and counts a host stall; with --stall-policy pause (default) the
+    simulated world waits for its host, so the pendulum is where it was."""
+
+    def freeze(self, policy):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", 5, plant_args=["--stall-policy", policy])
+            time.sleep(2.0)
+            run.plant.send_signal(signal.SIGSTOP)
+            run.ctl.send_signal(signal.SIGSTOP)
+            time.sleep(0.15)
+            run.ctl.send_signal(signal.SIGCONT)
+            run.plant.send_signal(signal.SIGCONT)
+            plant_rc, ctl_rc = run.finish()
+            p, c = run.json("plant.json"), run.json("ctl.json")
+            truth = read_csv(run.files["truth.csv"])
+            print(f"{policy}: host stalls {p['host_stalls']}, plant step lateness {p['step_lateness_us']}, "
+                  f"watchdog periods {p['watchdog_periods']}, controller safe stops {c['safe_stops']}, "
+                  f"diverged {p['diverged']}, max |q_u| {max(abs(float(r['q2'])) for r in truth):.4f}")
+            self.assertEqual(plant_rc, 0, run.text("plant.err"))
+            self.assertEqual(p["host_stalls"]["policy"], policy)
+            self.assertGreaterEqual(p["host_stalls"]["count"], 1)
+            self.assertGreaterEqual(p["host_stalls"]["longest_ms"], 100.0)
+            return p, c
+
+    def test_pause_keeps_the_world_with_its_host(self):
+        p, c = self.freeze("pause")
+        self.assertFalse(p["diverged"], p["diverge_reason"])
+        # the watchdog's clock paused too: at most a few periods of zero input after the freeze
+        self.assertLess(p["watchdog_periods"], 20)
+
+    def test_catch_up_simulates_the_frozen_time_with_zero_input(self):
+        p, c = self.freeze("catch-up")
+        # the frozen 150 ms are simulated at once; no command came in them: the watchdog zeroed the input
+        self.assertGreater(p["watchdog_periods"], 40)  # (150 - 20 ms watchdog) at 400 Hz: about 52
+
+
 class FaultProxy(unittest.TestCase):
     """Faults between the processes (peic_lcm_fault_proxy), Furuta at 400 Hz in real time for 5 s:
     the controller never sends a non-finite command or one beyond the actuator limit, and its

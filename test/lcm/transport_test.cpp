@@ -11,18 +11,21 @@ struct Receiver {
   int count = 0;
   peic::lcm::DecodeStatus last = peic::lcm::DecodeStatus::kMalformed;
   peic::lcmt_robot_state state;
-  void on_raw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    ++count;
-    last = peic::lcm::decode_state(rbuf->data, static_cast<int>(rbuf->data_size), state, 2);
-  }
 };
+
+// A plain function, not LCM's member-function subscribe: GCC 12's vptr sanitizer
+// miscompiles that one's dispatch (src/lcm/transport.cpp).
+void on_raw(const lcm::ReceiveBuffer* rbuf, const std::string&, Receiver* r) {
+  ++r->count;
+  r->last = peic::lcm::decode_state(rbuf->data, static_cast<int>(rbuf->data_size), r->state, 2);
+}
 
 TEST(LcmTransport, LoopbackMulticastDeliversAState) {
   lcm::LCM lc("udpm://239.255.76.67:7691?ttl=0");
   ASSERT_TRUE(lc.good()) << "LCM could not start; as root: ip link set lo multicast on; "
                             "ip route add 224.0.0.0/4 dev lo (scripts/lcm-loopback does it)";
   Receiver r;
-  lc.subscribe("PEIC_TEST_STATE", &Receiver::on_raw, &r);
+  lc.subscribeFunction("PEIC_TEST_STATE", &on_raw, &r);
   peic::lcmt_robot_state m{};
   m.utime = 1;
   m.sequence = 1;

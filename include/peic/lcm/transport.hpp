@@ -19,7 +19,6 @@
 
 namespace lcm {
 class LCM;
-class ReceiveBuffer;
 }  // namespace lcm
 
 namespace peic::lcm {
@@ -127,7 +126,8 @@ class Node {
   std::atomic<bool> running_{false};
 };
 
-/// Subscribes to robot states; keeps only the newest.
+/// Subscribes to robot states; keeps only the newest. A listener must outlive
+/// its node's receive thread (call Node::stop() first, or destroy the node first).
 class StateListener {
  public:
   /// sender_id < 0 accepts any sender; expected_joints < 0 any count.
@@ -135,7 +135,8 @@ class StateListener {
   /// Newest sample newer than *version (real-time safe: no lock, no allocation).
   bool read_newer(StateSample& out, std::uint64_t* version) const noexcept { return box_.read_newer(out, version); }
   const ListenerCounters& counters() const noexcept { return counters_; }
-  void on_message(const ::lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  /// Decodes, validates and filters one received message (LCM's receive thread).
+  void on_message(const void* data, int size);
 
  private:
   int expected_joints_;
@@ -146,13 +147,14 @@ class StateListener {
   ListenerCounters counters_;
 };
 
-/// Subscribes to commands; keeps only the newest.
+/// Subscribes to commands; keeps only the newest. Outlives the node's receive thread.
 class CommandListener {
  public:
   CommandListener(Node& node, const std::string& channel, int expected_inputs, std::int32_t sender_id = -1);
   bool read_newer(CommandSample& out, std::uint64_t* version) const noexcept { return box_.read_newer(out, version); }
   const ListenerCounters& counters() const noexcept { return counters_; }
-  void on_message(const ::lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  /// Decodes, validates and filters one received message (LCM's receive thread).
+  void on_message(const void* data, int size);
 
  private:
   int expected_inputs_;
