@@ -93,6 +93,11 @@ if(PEIC_BUILD_APPS)
   add_subdirectory(apps)
 endif()
 
+# Heap-allocation counter (interposed malloc family) shared by tests and benchmarks.
+if(PEIC_BUILD_TESTS OR PEIC_BUILD_BENCH)
+  add_library(peic_alloc_counter OBJECT test/support/alloc_counter.cpp)
+  target_include_directories(peic_alloc_counter INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/test/support)
+endif()
 if(PEIC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test)

@@ -8,7 +8,7 @@ if(NOT TARGET peic_experiment_lib)
   list(FILTER PEIC_BENCH_SOURCES EXCLUDE REGEX "control_[a-z]+\\.cpp$")
 endif()
 add_executable(peic_bench ${PEIC_BENCH_SOURCES})
-target_link_libraries(peic_bench PRIVATE peic::peic benchmark::benchmark)
+target_link_libraries(peic_bench PRIVATE peic::peic benchmark::benchmark peic_alloc_counter)
 # The control benchmarks build their controllers and record their sensor inputs with the
 # experiment helpers (make_controller, make_plant, run_closed_loop: MuJoCo).
 if(TARGET peic_experiment_lib)

@@ -11,7 +11,7 @@
 //       leg_model : the physical model of leg_eic_model
 // Each call is timed on its own (steady_clock, ~20 ns included); counters: p50_us, p99_us,
 // p999_us, max_us over the 200000 calls, allocs_per_call (heap allocations in the timed
-// loop / calls, alloc_counter.hpp), bem_iters (mean LM iterations), bem_fail (fraction of
+// loop / calls, test/support/alloc_counter.hpp), bem_iters (mean LM iterations), bem_fail (fraction of
 // failed solves), bem_timeouts (count).
 #include <benchmark/benchmark.h>
 
@@ -48,7 +48,7 @@ void control_step(benchmark::State& state, const std::string& name) {
   peic::control::Command cmd;
   long iters = 0, fails = 0, timeouts = 0;
   int k = 0;
-  const std::uint64_t a0 = peic::bench::allocation_count();
+  const std::uint64_t a0 = peic::alloc_counter::process_count();
   for (auto _ : state) {
     if (k == K) {
       k = 0;
@@ -65,7 +65,7 @@ void control_step(benchmark::State& state, const std::string& name) {
     timeouts += c.data().bem.timed_out;
     ++k;
   }
-  const std::uint64_t allocs = peic::bench::allocation_count() - a0;
+  const std::uint64_t allocs = peic::alloc_counter::process_count() - a0;
   report(state, t, allocs);
   state.counters["bem_iters"] = static_cast<double>(iters) / static_cast<double>(t.size());
   state.counters["bem_fail"] = static_cast<double>(fails) / static_cast<double>(t.size());
@@ -84,7 +84,7 @@ void bem_solve(benchmark::State& state, const std::string& name) {
   long iters = 0, fails = 0, timeouts = 0;
   peic::VecNd qe;
   int k = 0;
-  const std::uint64_t a0 = peic::bench::allocation_count();
+  const std::uint64_t a0 = peic::alloc_counter::process_count();
   for (auto _ : state) {
     qe = f.bem_qe0[k];  // warm start: the previous step's estimate
     const auto t0 = std::chrono::steady_clock::now();
@@ -97,7 +97,7 @@ void bem_solve(benchmark::State& state, const std::string& name) {
     timeouts += st.timed_out;
     k = (k + 1 == K) ? 0 : k + 1;
   }
-  const std::uint64_t allocs = peic::bench::allocation_count() - a0;
+  const std::uint64_t allocs = peic::alloc_counter::process_count() - a0;
   report(state, t, allocs);
   state.counters["bem_iters"] = static_cast<double>(iters) / static_cast<double>(t.size());
   state.counters["bem_fail"] = static_cast<double>(fails) / static_cast<double>(t.size());

@@ -125,23 +125,33 @@ RunLog make_run_log(int n, int m, int K) {
   return log;
 }
 
-RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
-                       const RunOptions& opt) {
-  const int N = plant.dof(), n = plant.num_inputs(), m = N - n;
-  check_joint_from_model(opt.joint_from_model, N, n, "run_closed_loop");
+RunSetup::RunSetup(const sim::MujocoPlant& plant, const sim::SensorModel& sensors, const RunOptions& opt,
+                   const std::string& who)
+    : N(plant.dof()), n(plant.num_inputs()), m(N - n) {
+  check_joint_from_model(opt.joint_from_model, N, n, who);
   // theta = J q: the plant and the sensors live on the joints, the rest on q
-  const bool mapped = !is_identity_map(opt.joint_from_model);
-  const Eigen::MatrixXd Jinv = mapped ? inverse_map(opt.joint_from_model) : Eigen::MatrixXd();
-  auto to_model = [&](const Eigen::VectorXd& th) -> Eigen::VectorXd { return mapped ? Eigen::VectorXd(Jinv * th) : th; };
-  const double T = 1.0 / opt.rate_hz;
-  const int substeps = substeps_per_period(plant, opt.rate_hz, "run_closed_loop");
-  if (sensors.size() != N) throw Error("run_closed_loop: sensor model size does not match the plant");
-  const int K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
-  RunLog log = make_run_log(n, m, K);
+  mapped = !is_identity_map(opt.joint_from_model);
+  if (mapped) model_from_joint = inverse_map(opt.joint_from_model);
+  T = 1.0 / opt.rate_hz;
+  substeps = substeps_per_period(plant, opt.rate_hz, who);
+  if (sensors.size() != N) throw Error(who + ": sensor model size does not match the plant");
+  K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
+}
 
-  Eigen::VectorXd q0 = opt.q0.size() == N ? opt.q0 : Eigen::VectorXd::Zero(N);
+void RunSetup::start(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt) const {
+  const Eigen::VectorXd q0 = opt.q0.size() == N ? opt.q0 : Eigen::VectorXd::Zero(N);
   plant.reset(mapped ? Eigen::VectorXd(opt.joint_from_model * q0) : q0);
   sensors.reset(plant.q());
+}
+
+RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
+                       const RunOptions& opt) {
+  const RunSetup rs(plant, sensors, opt, "run_closed_loop");
+  const int N = rs.N, n = rs.n, m = rs.m, K = rs.K, substeps = rs.substeps;
+  const double T = rs.T;
+  auto to_model = [&rs](const Eigen::VectorXd& th) { return rs.to_model(th); };
+  RunLog log = rs.make_log();
+  rs.start(plant, sensors, opt);
   controller.reset();
 
   Eigen::VectorXd thm, thdm, qm, qdm, u(n);

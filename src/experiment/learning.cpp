@@ -151,18 +151,12 @@ namespace {
 /// u = excitation only (clamped to the input limits); same logging as run_closed_loop.
 RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt,
                      const std::vector<double>& u_max) {
-  const int N = plant.dof(), n = plant.num_inputs(), m = N - n;
-  check_joint_from_model(opt.joint_from_model, N, n, "run_open_loop");
-  const bool mapped = !is_identity_map(opt.joint_from_model);
-  const Eigen::MatrixXd Jinv = mapped ? inverse_map(opt.joint_from_model) : Eigen::MatrixXd();
-  auto to_model = [&](const Eigen::VectorXd& th) -> Eigen::VectorXd { return mapped ? Eigen::VectorXd(Jinv * th) : th; };
-  const double T = 1.0 / opt.rate_hz;
-  const int substeps = substeps_per_period(plant, opt.rate_hz, "open-loop excitation");
-  const int K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
-  RunLog log = make_run_log(n, m, K);
-  const Eigen::VectorXd q0 = opt.q0.size() == N ? opt.q0 : Eigen::VectorXd::Zero(N);
-  plant.reset(mapped ? Eigen::VectorXd(opt.joint_from_model * q0) : q0);
-  sensors.reset(plant.q());
+  const RunSetup rs(plant, sensors, opt, "open-loop excitation");
+  const int N = rs.N, n = rs.n, m = rs.m, K = rs.K, substeps = rs.substeps;
+  const double T = rs.T;
+  auto to_model = [&rs](const Eigen::VectorXd& th) { return rs.to_model(th); };
+  RunLog log = rs.make_log();
+  rs.start(plant, sensors, opt);
   Eigen::VectorXd thm, thdm, u(n);
   for (int k = 0; k < K; ++k) {
     const double t = k * T;

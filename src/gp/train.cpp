@@ -36,16 +36,30 @@ ChannelHyper unpack_log_params(const Eigen::VectorXd& p) {
   return h;
 }
 
+HyperBox hyper_box(Eigen::Index nx, const Eigen::VectorXd& y) {
+  double s2 = y.size() ? y.squaredNorm() / static_cast<double>(y.size()) : 1.0;
+  if (!(s2 > 1e-300) || !std::isfinite(s2)) s2 = 1.0;
+  HyperBox b;
+  b.lo = Eigen::VectorXd::Constant(nx + 2, -40.0);
+  b.hi = Eigen::VectorXd::Constant(nx + 2, 40.0);
+  for (Eigen::Index i = nx; i < nx + 2; ++i) {
+    b.lo[i] = std::log(kMinVarRatio * s2);
+    b.hi[i] = std::log(kMaxVarRatio * s2);
+  }
+  return b;
+}
+
 namespace {
 
 /// -objective / n as a Ceres first-order function of p.
 class NegObjective final : public ceres::FirstOrderFunction {
  public:
   using Fn = std::function<double(const ChannelHyper&, Eigen::VectorXd*)>;
-  NegObjective(Fn fn, int n_params, double scale) : fn_(std::move(fn)), n_(n_params), scale_(scale) {}
+  NegObjective(Fn fn, HyperBox box, double scale)
+      : fn_(std::move(fn)), box_(std::move(box)), n_(static_cast<int>(box_.lo.size())), scale_(scale) {}
   bool Evaluate(const double* parameters, double* cost, double* gradient) const override {
     const Eigen::Map<const Eigen::VectorXd> p(parameters, n_);
-    if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 40.0) return false;
+    if (!p.allFinite() || !box_.contains(p)) return false;  // the line search backs off
     try {
       Eigen::VectorXd g;
       const double f = fn_(unpack_log_params(p), gradient ? &g : nullptr);
@@ -61,16 +75,18 @@ class NegObjective final : public ceres::FirstOrderFunction {
 
  private:
   Fn fn_;
+  HyperBox box_;
   int n_;
   double scale_;
 };
 
 /// L-BFGS from p0; returns the final p and objective in *f (NaN-free: -inf on failure).
-Eigen::VectorXd run_lbfgs(const NegObjective::Fn& fn, const Eigen::VectorXd& p0, double n_points, int max_iterations,
-                          double* f, std::string* why = nullptr) {
+Eigen::VectorXd run_lbfgs(const NegObjective::Fn& fn, const HyperBox& box, const Eigen::VectorXd& p_start,
+                          double n_points, int max_iterations, double* f, std::string* why = nullptr) {
+  const Eigen::VectorXd p0 = box.clamp(p_start);
   Eigen::VectorXd p = p0;
   const double scale = 1.0 / std::max(1.0, n_points);
-  ceres::GradientProblem problem(new NegObjective(fn, static_cast<int>(p.size()), scale));
+  ceres::GradientProblem problem(new NegObjective(fn, box, scale));
   ceres::GradientProblemSolver::Options opts;
   opts.line_search_direction_type = ceres::LBFGS;
   opts.max_num_iterations = max_iterations;
@@ -150,11 +166,12 @@ ChannelHyper optimize_exact_hyper(const Eigen::MatrixXd& X, const Eigen::VectorX
   NegObjective::Fn fn = [&](const ChannelHyper& h, Eigen::VectorXd* g) {
     return exact_log_marginal_likelihood(X, y, h, g, nullptr);
   };
+  const HyperBox box = hyper_box(X.cols(), y);
   double best = -std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_p;
   for (const ChannelHyper& s : starts) {
     double f = 0;
-    const Eigen::VectorXd p = run_lbfgs(fn, pack_log_params(s), static_cast<double>(X.rows()), max_iterations, &f);
+    const Eigen::VectorXd p = run_lbfgs(fn, box, pack_log_params(s), static_cast<double>(X.rows()), max_iterations, &f);
     if (best_p.size() == 0 || f > best) {
       best = f;
       best_p = p;
@@ -171,7 +188,7 @@ ChannelHyper optimize_vfe_hyper(const Eigen::MatrixXd& X, const Eigen::VectorXd&
   double f = 0;
   std::string why;
   const Eigen::VectorXd p =
-      run_lbfgs(fn, pack_log_params(start), static_cast<double>(X.rows()), max_iterations, &f, &why);
+      run_lbfgs(fn, hyper_box(X.cols(), y), pack_log_params(start), static_cast<double>(X.rows()), max_iterations, &f, &why);
   if (!std::isfinite(f)) throw Error("GP training: the VFE bound could not be evaluated (" + why + ")");
   if (bound) *bound = f;
   return unpack_log_params(p);

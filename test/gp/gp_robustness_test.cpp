@@ -169,6 +169,30 @@ void expect_sane_predictions(const GpModel& model, const Eigen::MatrixXd& X) {
   }
 }
 
+// Trained hyperparameters stay within the targets' scale (hyper_box): sf2 and
+// vartheta^2 at most kMaxVarRatio times the largest squared (centered) target,
+// and, where the whole data set set the box (exact, VFE), at least kMinVarRatio
+// times the mean square: a 1e6 outlier, constant or noise-free targets do not
+// run them off to 1e20 or 1e-18.
+void expect_hyper_within_data_scale(const GpModel& model, const Data& d, const Param& p) {
+  for (int c = 0; c < model.num_outputs(); ++c) {
+    SCOPED_TRACE("channel " + std::to_string(c));
+    const Eigen::VectorXd y = d.Y.col(c);
+    const Eigen::ArrayXd centered = y.array() - (p.normalize ? y.mean() : 0.0);
+    double largest = centered.square().maxCoeff(), mean_sq = centered.square().mean();
+    if (!(largest > 1e-300)) largest = mean_sq = 1.0;  // all-zero (centered) targets: unit scale
+    const ChannelHyper& h = model.hyper(c);
+    const double hi = kMaxVarRatio * largest * (1 + 1e-9);
+    EXPECT_LE(h.signal_var, hi);
+    EXPECT_LE(h.noise_var, hi);
+    if (p.method != SparseMethod::kSoD) {  // SoD sets its box from the subset's targets
+      const double lo = kMinVarRatio * mean_sq * (1 - 1e-6);
+      EXPECT_GE(h.signal_var, lo);
+      EXPECT_GE(h.noise_var, lo);
+    }
+  }
+}
+
 FitOptions options(const Param& p) {
   FitOptions o;
   o.sparse = p.method;
@@ -192,6 +216,7 @@ TEST_P(GpRobustness, TrainsSanelyOrFailsClearly) {
                   model.num_basis(c), model.hyper(c).signal_var, model.hyper(c).noise_var, model.channel(c).jitter,
                   model.hyper(c).lengthscales.minCoeff(), model.hyper(c).lengthscales.maxCoeff());
     expect_sane_hyper(model);
+    expect_hyper_within_data_scale(model, d, p);
     expect_sane_predictions(model, d.X);
     if (std::string(p.data.name) == "constant_targets") {  // the constant is what it learns
       GpWorkspace ws(model);

@@ -110,6 +110,22 @@ int substeps_per_period(const sim::MujocoPlant& plant, double rate_hz, const std
 /// An empty log for K steps of n actuated and m unactuated coordinates.
 RunLog make_run_log(int n, int m, int K);
 
+/// What a run of `plant` and `sensors` under `opt` needs, checked (throws
+/// peic::Error naming `who`): sizes, steps, substeps per period and the map
+/// q = J^-1 theta. start() resets the plant to q0 at rest and the sensors.
+struct RunSetup {
+  RunSetup(const sim::MujocoPlant& plant, const sim::SensorModel& sensors, const RunOptions& opt,
+           const std::string& who);
+  int N, n, m, K, substeps;
+  double T;  ///< control period
+  bool mapped;
+  Eigen::MatrixXd model_from_joint;  ///< J^-1 (empty when J = I)
+
+  Eigen::VectorXd to_model(const Eigen::VectorXd& theta) const { return mapped ? Eigen::VectorXd(model_from_joint * theta) : theta; }
+  RunLog make_log() const { return make_run_log(n, m, K); }
+  void start(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt) const;
+};
+
 /// Runs the loop; the plant is reset to q0 at rest. The sensor model works on
 /// the joints (quantization of joint angles), the controller gets q = J^-1
 /// theta_meas, qd = J^-1 thetad_meas; u goes unchanged to the actuated joints.

@@ -41,7 +41,21 @@ GpModel fit(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const FitOptions
 Eigen::VectorXd pack_log_params(const ChannelHyper& h);
 ChannelHyper unpack_log_params(const Eigen::VectorXd& p);
 
-/// Maximize the exact LML over p from each start (L-BFGS); returns the best hyper, its LML in *lml.
+/// The box training keeps p in (log space), from the targets' scale s2 = mean(y^2)
+/// (1 when y is all zero): sf2 and vartheta^2 in [1e-12 s2, 1e4 s2], lengthscales
+/// in [e^-40, e^40]. It keeps degenerate data sets (constant targets, a 1e6
+/// outlier, noise-free targets) at finite, bounded hyperparameters.
+struct HyperBox {
+  Eigen::VectorXd lo, hi;
+  bool contains(const Eigen::VectorXd& p) const { return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all(); }
+  Eigen::VectorXd clamp(const Eigen::VectorXd& p) const { return p.cwiseMax(lo).cwiseMin(hi); }
+};
+HyperBox hyper_box(Eigen::Index num_inputs, const Eigen::VectorXd& y);
+inline constexpr double kMinVarRatio = 1e-12;  ///< sf2, vartheta^2 >= kMinVarRatio * mean(y^2)
+inline constexpr double kMaxVarRatio = 1e4;    ///< sf2, vartheta^2 <= kMaxVarRatio * mean(y^2)
+
+/// Maximize the exact LML over p from each start (L-BFGS, inside hyper_box(y));
+/// returns the best hyper, its LML in *lml.
 ChannelHyper optimize_exact_hyper(const Eigen::MatrixXd& X, const Eigen::VectorXd& y,
                                   const std::vector<ChannelHyper>& starts, int max_iterations, double* lml);
 /// Maximize the VFE bound over p with Z fixed, from one start.

@@ -8,23 +8,38 @@
 #include <cerrno>
 #include <cstddef>
 
+#if defined(__SANITIZE_ADDRESS__)
+#define PEIC_ALLOC_COUNTER 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PEIC_ALLOC_COUNTER 0
+#endif
+#endif
+#ifndef PEIC_ALLOC_COUNTER
+#define PEIC_ALLOC_COUNTER 1
+#endif
+
+namespace {
+std::atomic<std::uint64_t> g_allocs{0};
+thread_local std::uint64_t t_allocs = 0;  // initial-exec TLS in the executable: no allocation on access
+[[maybe_unused]] inline void count() noexcept {
+  g_allocs.fetch_add(1, std::memory_order_relaxed);
+  ++t_allocs;
+}
+}  // namespace
+
+namespace peic::alloc_counter {
+bool available() noexcept { return PEIC_ALLOC_COUNTER != 0; }
+std::uint64_t process_count() noexcept { return g_allocs.load(std::memory_order_relaxed); }
+std::uint64_t thread_count() noexcept { return t_allocs; }
+}  // namespace peic::alloc_counter
+
+#if PEIC_ALLOC_COUNTER
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
 void* __libc_realloc(void*, std::size_t);
 void* __libc_memalign(std::size_t, std::size_t);
-}
-
-namespace {
-std::atomic<std::uint64_t> g_allocs{0};
-inline void count() noexcept { g_allocs.fetch_add(1, std::memory_order_relaxed); }
-}  // namespace
-
-namespace peic::bench {
-std::uint64_t allocation_count() noexcept { return g_allocs.load(std::memory_order_relaxed); }
-}  // namespace peic::bench
-
-extern "C" {
 
 void* malloc(std::size_t size) {
   count();
@@ -59,5 +74,5 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
   *out = p;
   return 0;
 }
-
 }  // extern "C"
+#endif
