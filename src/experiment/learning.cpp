@@ -152,14 +152,12 @@ namespace {
 RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt,
                      const std::vector<double>& u_max) {
   const RunSetup rs(plant, sensors, opt, "open-loop excitation");
-  const int N = rs.N, n = rs.n, m = rs.m, K = rs.K, substeps = rs.substeps;
-  const double T = rs.T;
-  auto to_model = [&rs](const Eigen::VectorXd& th) { return rs.to_model(th); };
   RunLog log = rs.make_log();
   rs.start(plant, sensors, opt);
+  const int N = rs.N, n = rs.n;
   Eigen::VectorXd thm, thdm, u(n);
-  for (int k = 0; k < K; ++k) {
-    const double t = k * T;
+  for (int k = 0; k < rs.K; ++k) {
+    const double t = k * rs.T;
     const Eigen::VectorXd th = plant.q();
     sensors.sample(th, thm, thdm);
     for (int i = 0; i < n; ++i) {
@@ -168,16 +166,16 @@ RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const R
       u[i] = std::clamp(x, -u_max[i], u_max[i]);
     }
     log.t[k] = t;
-    log.q_true.row(k) = to_model(th).transpose();
-    log.qd_true.row(k) = to_model(plant.qd()).transpose();
-    log.q_meas.row(k) = to_model(thm).transpose();
-    log.qd_meas.row(k) = to_model(thdm).transpose();
+    log.q_true.row(k) = rs.to_model(th).transpose();
+    log.qd_true.row(k) = rs.to_model(plant.qd()).transpose();
+    log.q_meas.row(k) = rs.to_model(thm).transpose();
+    log.qd_meas.row(k) = rs.to_model(thdm).transpose();
     log.u.row(k) = u.transpose();
     log.steps = k + 1;
     plant.set_input(u);
-    plant.step(substeps);
-    log.qdd_true.row(k) = to_model(plant.qdd()).transpose();
-    const Eigen::VectorXd thn = plant.q(), qn = to_model(thn);
+    plant.step(rs.substeps);
+    log.qdd_true.row(k) = rs.to_model(plant.qdd()).transpose();
+    const Eigen::VectorXd thn = plant.q(), qn = rs.to_model(thn);
     std::string why;
     if (!qn.allFinite()) why = "non-finite state";
     for (int i = n; i < N && why.empty(); ++i)
@@ -189,7 +187,7 @@ RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const R
     }
     if (!why.empty()) {
       log.failed = true;
-      log.fail_time = (k + 1) * T;
+      log.fail_time = (k + 1) * rs.T;
       log.fail_reason = why;
       break;
     }
