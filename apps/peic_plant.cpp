@@ -260,8 +260,16 @@ int main(int argc, char** argv) {
               std::fprintf(stderr, "peic_plant: host stall of %.1f ms at t = %.3f s: %s\n", late_ns * 1e-6, k * T,
                            pause_on_stall ? "the world paused" : "caught up");
             if (pause_on_stall) {
-              t_start_ns += late_ns;    // plant time resumes where it stopped
-              last_cmd_ns += late_ns;   // and so does the amplifier's watchdog
+              // Plant time resumes where it stopped, on the same period grid
+              // (whole periods: the controller's phase lock stays valid), and
+              // so does the amplifier's watchdog.
+              const std::int64_t grid_ns = substeps * substep_ns;
+              const std::int64_t pause_ns = (late_ns + grid_ns - 1) / grid_ns * grid_ns;
+              t_start_ns += pause_ns;
+              last_cmd_ns += pause_ns;
+              const timespec ts = peic::rt::to_timespec(target + pause_ns);
+              while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+              }
             }
           }
           in_stall = stalled && !pause_on_stall;

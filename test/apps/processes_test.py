@@ -283,6 +283,7 @@ class HostStall(unittest.TestCase):
             truth = read_csv(run.files["truth.csv"])
             print(f"{policy}: host stalls {p['host_stalls']}, plant step lateness {p['step_lateness_us']}, "
                   f"watchdog periods {p['watchdog_periods']}, controller safe stops {c['safe_stops']}, "
+                  f"state age p50 {c['state_age_us']['p50']:.0f} us, "
                   f"diverged {p['diverged']}, max |q_u| {max(abs(float(r['q2'])) for r in truth):.4f}")
             self.assertEqual(plant_rc, 0, run.text("plant.err"))
             self.assertEqual(p["host_stalls"]["policy"], policy)
@@ -295,6 +296,9 @@ class HostStall(unittest.TestCase):
         self.assertFalse(p["diverged"], p["diverge_reason"])
         # the watchdog's clock paused too: at most a few periods of zero input after the freeze
         self.assertLess(p["watchdog_periods"], 20)
+        # whole periods: the plant's states keep their phase, so the controller's phase lock
+        # (0.3 ms after a state comes) still holds after the freeze
+        self.assertLess(c["state_age_us"]["p50"], 1000.0)
 
     def test_catch_up_simulates_the_frozen_time_with_zero_input(self):
         p, c = self.freeze("catch-up")
