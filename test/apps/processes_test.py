@@ -289,10 +289,10 @@ class HostStall(unittest.TestCase):
             self.assertEqual(p["host_stalls"]["policy"], policy)
             self.assertGreaterEqual(p["host_stalls"]["count"], 1)
             self.assertGreaterEqual(p["host_stalls"]["longest_ms"], 100.0)
-            return p, c
+            return p, c, truth
 
     def test_pause_keeps_the_world_with_its_host(self):
-        p, c = self.freeze("pause")
+        p, c, _ = self.freeze("pause")
         self.assertFalse(p["diverged"], p["diverge_reason"])
         # the watchdog's clock paused too: at most a few periods of zero input after the freeze
         self.assertLess(p["watchdog_periods"], 20)
@@ -301,9 +301,13 @@ class HostStall(unittest.TestCase):
         self.assertLess(c["state_age_us"]["p50"], 1000.0)
 
     def test_catch_up_simulates_the_frozen_time_with_zero_input(self):
-        p, c = self.freeze("catch-up")
-        # the frozen 150 ms are simulated at once; no command came in them: the watchdog zeroed the input
-        self.assertGreater(p["watchdog_periods"], 40)  # (150 - 20 ms watchdog) at 400 Hz: about 52
+        p, c, truth = self.freeze("catch-up")
+        # The frozen 150 ms (60 periods) are simulated at once with zero input: the watchdog's
+        # (no command for 20 ms), or the controller's safe stop when it resumed first and found
+        # the state stale; which of the two is a race between the resumed processes.
+        zero = sum(1 for r in truth if float(r["u1"]) == 0.0)
+        print(f"catch-up: {zero} periods of zero input")
+        self.assertGreater(zero, 40)
 
 
 class FaultProxy(unittest.TestCase):
