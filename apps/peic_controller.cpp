@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/summary_json.hpp"
 #include "peic/control/config.hpp"
 #include "peic/core/error.hpp"
 #include "peic/experiment/closed_loop.hpp"
@@ -84,12 +85,6 @@ struct CycleRecord {
   bool saturated = false, bem_ok = true, stepped = false;
   std::int64_t deadline_misses = 0, safe_stops = 0, bem_failures = 0;
 };
-
-void json_percentiles(std::FILE* f, const char* name, const peic::rt::LatencyHistogram& h, bool comma) {
-  std::fprintf(f, "  \"%s\": {\"count\": %llu, \"mean\": %.3f, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f}%s\n",
-               name, static_cast<unsigned long long>(h.count()), h.mean(), h.percentile(0.5), h.percentile(0.99),
-               h.percentile(0.999), h.max(), comma ? "," : "");
-}
 
 }  // namespace
 
@@ -464,9 +459,9 @@ int main(int argc, char** argv) {
                    static_cast<unsigned long long>(c.out_of_order.load()),
                    static_cast<unsigned long long>(c.resyncs.load()));
       std::fprintf(f, "  \"telemetry_dropped\": %llu,\n", static_cast<unsigned long long>(ring->dropped()));
-      json_percentiles(f, "step_us", step_hist, true);
-      json_percentiles(f, "wake_latency_us", wake_hist, true);
-      json_percentiles(f, "state_age_us", age_hist, true);
+      peic::cli::json_percentiles(f, "step_us", step_hist, true);
+      peic::cli::json_percentiles(f, "wake_latency_us", wake_hist, true);
+      peic::cli::json_percentiles(f, "state_age_us", age_hist, true);
       std::fprintf(f, "  \"exit_code\": %d,\n  \"exit_reason\": \"%s\"\n}\n", exit_code, exit_reason.c_str());
       const bool ok = std::fclose(f) == 0 && std::rename(tmp.c_str(), path.c_str()) == 0;
       if (!ok) throw peic::FileError(path, "could not write");

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/summary_json.hpp"
 #include "peic/control/config.hpp"
 #include "peic/core/error.hpp"
 #include "peic/experiment/closed_loop.hpp"
@@ -240,15 +241,12 @@ int main(int argc, char** argv) {
         // realtime: one physics step per timestep of wall time; the newest
         // command takes effect at the next physics step after it arrives.
         // A late substep is caught up, not skipped: plant time stays locked to
-        // the wall clock and states go out on the same grid every period.
+        // the wall clock and states go out on the same grid every period; only
+        // a host stall (above) pauses the grid, by whole periods.
         bool zeroed = false;
         for (int j = 0; j < substeps; ++j) {
           const std::int64_t target = t_start_ns + (k * substeps + j + 1) * substep_ns;
-          if (peic::rt::monotonic_ns() < target) {
-            const timespec ts = peic::rt::to_timespec(target);
-            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
-            }
-          }
+          if (peic::rt::monotonic_ns() < target) peic::rt::sleep_until_ns(target);
           const std::int64_t late_ns = peic::rt::monotonic_ns() - target;
           lateness.record(late_ns * 1e-3);
           const bool stalled = late_ns > stall_ns;
@@ -267,9 +265,7 @@ int main(int argc, char** argv) {
               const std::int64_t pause_ns = (late_ns + grid_ns - 1) / grid_ns * grid_ns;
               t_start_ns += pause_ns;
               last_cmd_ns += pause_ns;
-              const timespec ts = peic::rt::to_timespec(target + pause_ns);
-              while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
-              }
+              peic::rt::sleep_until_ns(target + pause_ns);
             }
           }
           in_stall = stalled && !pause_on_stall;
@@ -325,13 +321,9 @@ int main(int argc, char** argv) {
                    static_cast<unsigned long long>(commands.counters().other_sender.load()),
                    static_cast<unsigned long long>(commands.counters().out_of_order.load()),
                    static_cast<unsigned long long>(commands.counters().resyncs.load()));
-      std::fprintf(f, "  \"round_trip_us\": {\"count\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f},\n",
-                   static_cast<unsigned long long>(round_trip.count()), round_trip.percentile(0.5), round_trip.percentile(0.99),
-                   round_trip.percentile(0.999), round_trip.max());
+      peic::cli::json_percentiles(f, "round_trip_us", round_trip, true);
       if (realtime) {
-        std::fprintf(f, "  \"step_lateness_us\": {\"count\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f},\n",
-                     static_cast<unsigned long long>(lateness.count()), lateness.percentile(0.5), lateness.percentile(0.99),
-                     lateness.percentile(0.999), lateness.max());
+        peic::cli::json_percentiles(f, "step_lateness_us", lateness, true);
         std::fprintf(f, "  \"host_stalls\": {\"policy\": \"%s\", \"threshold_ms\": %.6g, \"count\": %lld, \"total_ms\": %.3f, \"longest_ms\": %.3f},\n",
                      stall_policy.c_str(), stall_ms, static_cast<long long>(host_stalls), stalled_ns * 1e-6,
                      longest_stall_ns * 1e-6);

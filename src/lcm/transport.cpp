@@ -25,6 +25,16 @@ void subscribe(Node& node, const std::string& channel, Listener* listener) {
   if (!lcm_subscribe(node.lcm().getUnderlyingLCM(), channel.c_str(), &dispatch<Listener>, listener))
     throw Error("LCM could not subscribe to channel '" + channel + "'");
 }
+/// The sequence check of a listener, counted: false (ignore) counts out_of_order.
+bool admit(SequenceGate& gate, std::int64_t sequence, ListenerCounters& counters) noexcept {
+  bool resynced = false;
+  if (!gate.accept(sequence, &resynced)) {
+    counters.out_of_order.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  if (resynced) counters.resyncs.fetch_add(1, std::memory_order_relaxed);
+  return true;
+}
 }  // namespace
 
 Node::Node(const std::string& url) : lcm_(std::make_unique<::lcm::LCM>(url)) {
@@ -68,12 +78,7 @@ void StateListener::on_message(const void* data, int size) {
     counters_.other_sender.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  bool resynced = false;
-  if (!sequence_.accept(msg_.sequence, &resynced)) {
-    counters_.out_of_order.fetch_add(1, std::memory_order_relaxed);
-    return;
-  }
-  if (resynced) counters_.resyncs.fetch_add(1, std::memory_order_relaxed);
+  if (!admit(sequence_, msg_.sequence, counters_)) return;
   StateSample out;
   out.utime = msg_.utime;
   out.sequence = msg_.sequence;
@@ -115,12 +120,7 @@ void CommandListener::on_message(const void* data, int size) {
   }
   // Commands echo the state's sequence; a repeat of the last answered state
   // (e.g. a safe command re-sent) is allowed, an older one is not.
-  bool resynced = false;
-  if (!sequence_.accept(msg_.sequence, &resynced)) {
-    counters_.out_of_order.fetch_add(1, std::memory_order_relaxed);
-    return;
-  }
-  if (resynced) counters_.resyncs.fetch_add(1, std::memory_order_relaxed);
+  if (!admit(sequence_, msg_.sequence, counters_)) return;
   CommandSample out;
   out.utime = msg_.utime;
   out.sequence = msg_.sequence;

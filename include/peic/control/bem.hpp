@@ -30,6 +30,7 @@
 #include <cmath>
 
 #include "peic/control/robot_model.hpp"
+#include "peic/rt/periodic_clock.hpp"
 
 namespace peic::control {
 
@@ -58,11 +59,7 @@ inline double thread_cpu_seconds() noexcept {
 }
 
 /// CLOCK_MONOTONIC [s] (vDSO, no system call).
-inline double monotonic_seconds() noexcept {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+inline double monotonic_seconds() noexcept { return 1e-9 * static_cast<double>(rt::monotonic_ns()); }
 
 template <int M>
 struct BemCost {

@@ -150,7 +150,7 @@ class BalanceController {
     if (!d.bem.ok) ++d.bem_failures;
     if (d.bem.timed_out) ++d.bem_timeouts;
     if (cfg_.bem_filter_hz > 0.0 && d.started) {
-      const double a = std::exp(-2.0 * M_PI * cfg_.bem_filter_hz / cfg_.rate_hz);
+      const double a = bem_filter_a_;
       d.qe = a * d.qe + (1.0 - a) * d.qe_solve;
     } else {
       d.qe = d.qe_solve;
@@ -158,7 +158,7 @@ class BalanceController {
     // BEM derivative used in eq. (21)
     if (cfg_.bem_derivative == BemDerivative::kFiltered && d.started) {
       const double dt = 1.0 / cfg_.rate_hz;
-      const double a = std::exp(-2.0 * M_PI * cfg_.bem_derivative_cutoff_hz * dt);
+      const double a = bem_derivative_a_;
       d.qe_dot = a * d.qe_dot + (1.0 - a) * (d.qe - d.qe_prev) / dt;
     } else if (cfg_.bem_derivative == BemDerivative::kReference) {
       reference_bem_derivatives(t, d);
@@ -273,6 +273,8 @@ class BalanceController {
     need(int(cfg_.gains.kp2.size()) == m && int(cfg_.gains.kd2.size()) == m, "k_p2, k_d2 need m entries");
     need(cfg_.u_max.size() == n && (cfg_.u_max.array() > 0).all(), "input limits need n positive entries");
     need(cfg_.rate_hz > 0, "rate_hz must be positive");
+    bem_filter_a_ = std::exp(-2.0 * M_PI * cfg_.bem_filter_hz / cfg_.rate_hz);
+    bem_derivative_a_ = std::exp(-2.0 * M_PI * cfg_.bem_derivative_cutoff_hz / cfg_.rate_hz);
     reset();
   }
 
@@ -406,6 +408,7 @@ class BalanceController {
 
   RobotModel model_;
   ControllerConfig cfg_;
+  double bem_filter_a_ = 0.0, bem_derivative_a_ = 0.0;  // first-order filter poles exp(-2 pi f / rate)
   ControllerData data_;
 };
 

@@ -22,6 +22,14 @@ inline timespec to_timespec(std::int64_t ns) noexcept {
   return ts;
 }
 
+/// Sleeps until CLOCK_MONOTONIC reaches ns (absolute; a signal does not cut it short).
+inline void sleep_until_ns(std::int64_t ns) noexcept {
+  const timespec ts = to_timespec(ns);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+    // EINTR: a signal; sleep again to the same absolute time
+  }
+}
+
 class PeriodicClock {
  public:
   explicit PeriodicClock(std::int64_t period_ns) noexcept : period_ns_(period_ns) {}
@@ -35,10 +43,7 @@ class PeriodicClock {
   /// wake-ups are skipped (counted in skipped_periods()) and the schedule stays
   /// on the original grid.
   std::int64_t wait_next() noexcept {
-    const timespec ts = to_timespec(next_wake_ns_);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
-      // EINTR: a signal; sleep again to the same absolute time
-    }
+    sleep_until_ns(next_wake_ns_);
     const std::int64_t now = monotonic_ns();
     planned_ns_ = next_wake_ns_;
     next_wake_ns_ += period_ns_;
