@@ -205,7 +205,8 @@ ExperimentConfig load_checked(const std::string& path) {
 
   // controller
   const YAML::Node ctl = r.need(root, "", "controller");
-  r.check_keys(ctl, "controller", {"law", "model", "nominal", "gp_model", "balance_coords", "bem", "gains"});
+  r.check_keys(ctl, "controller",
+               {"law", "model", "nominal", "gp_model", "gp_qdd_beyond_data", "balance_coords", "bem", "gains"});
   const std::string law = r.str(r.need(ctl, "controller", "law"), "controller.law");
   if (law == "eic") c.law = control::ControlLaw::kEic;
   else if (law == "peic") c.law = control::ControlLaw::kPeic;
@@ -217,6 +218,12 @@ ExperimentConfig load_checked(const std::string& path) {
   else r.fail("controller.model", "expected physical, nominal or gp, got '" + model + "'");
   if (c.model != ControllerModelKind::kPhysical) c.nominal = r.str(r.need(ctl, "controller", "nominal"), "controller.nominal");
   if (c.model == ControllerModelKind::kGp) c.gp_model = r.str(r.need(ctl, "controller", "gp_model"), "controller.gp_model");
+  if (ctl["gp_qdd_beyond_data"]) {
+    const std::string e = r.str(ctl["gp_qdd_beyond_data"], "controller.gp_qdd_beyond_data");
+    if (e == "linear") c.gp_linear_qdd = true;
+    else if (e == "decay") c.gp_linear_qdd = false;
+    else r.fail("controller.gp_qdd_beyond_data", "expected linear or decay, got '" + e + "'");
+  }
   if (c.law == control::ControlLaw::kPeic) {
     const YAML::Node bc = r.need(ctl, "controller", "balance_coords");
     for (double v : r.numbers(bc, "controller.balance_coords")) {

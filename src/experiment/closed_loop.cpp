@@ -58,7 +58,7 @@ ControllerStack make_controller(const ExperimentConfig& cfg, const std::string& 
   if (cfg.model == ControllerModelKind::kGp) {
     s.gp = std::make_unique<gp::GpModel>(gp::load_model(ExperimentConfig::resolve(repo_root, cfg.gp_model)));
     try {
-      s.residual = std::make_unique<control::GpResidual>(*s.gp, s.model->dof());
+      s.residual = std::make_unique<control::GpResidual>(*s.gp, s.model->dof(), cfg.gp_linear_qdd);
     } catch (const std::invalid_argument& e) {
       throw FileError(ExperimentConfig::resolve(repo_root, cfg.gp_model), e.what());
     }
@@ -115,7 +115,7 @@ RunLog make_run_log(int n, int m, int K) {
   log.n = n;
   log.m = m;
   log.t.resize(K);
-  for (Eigen::MatrixXd* M : {&log.q_true, &log.qd_true, &log.qdd_true, &log.q_meas, &log.qd_meas, &log.var})
+  for (Eigen::MatrixXd* M : {&log.q_true, &log.qd_true, &log.qdd_true, &log.q_meas, &log.qd_meas, &log.var, &log.qdd_cmd})
     M->setZero(K, N);
   log.qa_ref.setZero(K, n);
   log.u.setZero(K, n);
@@ -154,7 +154,7 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
   rs.start(plant, sensors, opt);
   controller.reset();
 
-  Eigen::VectorXd thm, thdm, qm, qdm, u(n);
+  Eigen::VectorXd thm, thdm, qm, qdm, u = Eigen::VectorXd::Zero(n), u_prev = u;
   control::SensorReading reading;
   control::Command cmd;
   const VecNd& u_max = controller.config().u_max;
@@ -170,9 +170,22 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
     reading.t = t;
     reading.q = qm;
     reading.qd = qdm;
-    controller.step(reading, t, cmd);
-    u = cmd.u;
-    if (!opt.excitation.empty()) {
+    int outage_period = -1;  // period within a host stall (controller silent), else -1
+    const ControllerOutage* outage = nullptr;
+    for (const ControllerOutage& o : opt.outages) {
+      const int k0 = static_cast<int>(std::lround(o.t_start / T));
+      if (k >= k0 && k < k0 + o.hold_periods + o.zero_periods) {
+        outage_period = k - k0;
+        outage = &o;
+      }
+    }
+    if (!outage) {
+      controller.step(reading, t, cmd);
+      u = cmd.u;
+    } else if (outage_period >= outage->hold_periods) {
+      u.setZero();  // the plant's watchdog
+    }  // else: the plant holds the last input
+    if (!outage && !opt.excitation.empty()) {
       for (int i = 0; i < n; ++i) {
         double x, xd, xdd;
         opt.excitation[i].eval(t, x, xd, xdd);
@@ -188,14 +201,22 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
     const control::ControllerData& d = controller.data();
     log.qa_ref.row(k) = Eigen::VectorXd(d.qa_ref).transpose();
     log.qe.row(k) = Eigen::VectorXd(d.qe).transpose();
+    if (!outage) log.qdd_cmd.row(k) = Eigen::VectorXd(d.qdd_cmd).transpose();
     log.var.row(k) = Eigen::VectorXd(d.var).transpose();
     log.u.row(k) = u.transpose();
     log.bem_ok[k] = cmd.bem_ok;
     log.saturated[k] = cmd.saturated;
     log.steps = k + 1;
 
-    plant.set_input(u);  // zero-order hold over the control period
-    plant.step(substeps);
+    // zero-order hold over the control period, after the latency
+    const int delay = std::clamp(opt.input_delay_substeps, 0, substeps);
+    if (delay > 0) {
+      plant.set_input(u_prev);
+      plant.step(delay);
+    }
+    plant.set_input(u);
+    if (substeps > delay) plant.step(substeps - delay);
+    u_prev = u;
     log.qdd_true.row(k) = to_model(plant.qdd()).transpose();
 
     // failure checks on the true state (evaluation): balance on q_u, range on the joints
@@ -260,7 +281,10 @@ void write_csv(const RunLog& log, const std::string& path) {
   for (int i = 0; i < log.m; ++i) f << ",qe" << i;
   for (int i = 0; i < log.n; ++i) f << ",u" << i;
   for (int i = 0; i < N; ++i) f << ",var" << i;
-  f << ",bem_ok,saturated\n";
+  f << ",bem_ok,saturated";
+  for (int i = 0; i < N; ++i) f << ",qdd" << i;
+  for (int i = 0; i < N; ++i) f << ",qdd_cmd" << i;
+  f << '\n';
   f.precision(9);
   for (int k = 0; k < log.steps; ++k) {
     f << log.t[k];
@@ -275,7 +299,10 @@ void write_csv(const RunLog& log, const std::string& path) {
     row(log.qe);
     row(log.u);
     row(log.var);
-    f << ',' << log.bem_ok[k] << ',' << log.saturated[k] << '\n';
+    f << ',' << log.bem_ok[k] << ',' << log.saturated[k];
+    row(log.qdd_true);
+    row(log.qdd_cmd);
+    f << '\n';
   }
 }
 

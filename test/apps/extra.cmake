@@ -40,3 +40,17 @@ add_test(NAME experiment.paper_orderings_15s
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/experiment_test.py
           --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} --duration 15)
 set_tests_properties(experiment.paper_orderings_15s PROPERTIES LABELS "experiment;integration" TIMEOUT 900)
+
+# peic_closed_loop's stall options refuse malformed values with a usage error.
+foreach(_bad "1,x,2" "1,3" "-1,3,7" "1,3,7,9")
+  string(MAKE_C_IDENTIFIER "${_bad}" _id)
+  add_test(NAME apps.closed_loop_rejects_stall_${_id}
+    COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_peic_physical.yaml --stall ${_bad})
+  set_tests_properties(apps.closed_loop_rejects_stall_${_id} PROPERTIES LABELS integration
+    PASS_REGULAR_EXPRESSION "--stall expects T,HOLD,ZERO")
+endforeach()
+# ... and run: the physical-model leg PEIC through a 45 ms stall with 1 ms of input latency.
+add_test(NAME apps.closed_loop_stall_physical_leg_recovers
+  COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_peic_physical.yaml --duration 8
+          --bem-time-budget-ms 0 --stall 4.8,3,6 --input-delay-substeps 1)
+set_tests_properties(apps.closed_loop_stall_physical_leg_recovers PROPERTIES LABELS integration)

@@ -70,6 +70,13 @@ TEST(Config, UnknownKeyMissingFieldWrongType) {
   expect_error("/nonexistent/x.yaml", "cannot open");
 }
 
+TEST(Config, GpQddBeyondData) {
+  EXPECT_TRUE(load_experiment_config(kDir + "leg_peic_gp.yaml").gp_linear_qdd);  // the default
+  EXPECT_FALSE(load_experiment_config(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: decay")).gp_linear_qdd);
+  EXPECT_TRUE(load_experiment_config(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: linear")).gp_linear_qdd);
+  expect_error(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: clamp"), "controller.gp_qdd_beyond_data");
+}
+
 TEST(Config, BemDerivativeAndFilter) {
   const ExperimentConfig c = load_experiment_config(variant("derivative: neglect}", "derivative: reference, filter_hz: 20}"));
   EXPECT_EQ(c.bem_derivative, control::BemDerivative::kReference);

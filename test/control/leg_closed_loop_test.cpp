@@ -130,6 +130,48 @@ TEST_P(LegGp, PeicStaysUpAndTracksWithinTheBands) {
 
 INSTANTIATE_TEST_SUITE_P(Seeds, LegGp, ::testing::Values(1, 2));
 
+// A host stall as the real-time plant meets it (the 30-minute soak's fall,
+// configs/README.md "Leg: recovery from a host stall"): the controller is silent
+// for 50 ms, the plant holds the last input for 3 periods and then its watchdog
+// zeroes it for 7; the real-time loop's input acts 1 ms (1 substep) after the
+// sample. At 12 phases of the reference period 2 pi, the GP-PEIC recovers and
+// tracks again. The plain GP (decaying to its prior mean beyond the data's qdd)
+// is run alongside for the record, not asserted.
+TEST(LegGpStall, PeicRecoversFromA50msHostStallAtEveryPhase) {
+  ExperimentConfig cfg = load("leg_peic_gp.yaml");
+  cfg.gp_model = learned_model(1);
+  cfg.bem.time_budget_s = 0.0;
+  cfg.duration_s = 14.0;
+  int recovered = 0, recovered_plain = 0;
+  for (int i = 0; i < 12; ++i) {
+    const double t0 = 4.0 + i * (2.0 * M_PI / 12.0);
+    for (bool linear : {true, false}) {
+      cfg.gp_linear_qdd = linear;
+      auto stack = experiment::make_controller(cfg, kRepo);
+      sim::MujocoPlant plant = experiment::make_plant(cfg, kRepo);
+      sim::SensorModel sensors(experiment::sensor_options(cfg));
+      experiment::RunOptions opt = experiment::run_options(cfg);
+      opt.input_delay_substeps = 1;
+      opt.outages.push_back({t0, 3, 7});
+      const experiment::RunLog log = experiment::run_closed_loop(plant, sensors, *stack.controller, opt);
+      if (!linear) {
+        recovered_plain += !log.failed;
+        continue;
+      }
+      EXPECT_FALSE(log.failed) << "stall at t = " << t0 << " s: " << log.fail_reason << " at " << log.fail_time;
+      if (log.failed) continue;
+      ++recovered;
+      // tracking again within 2 s of the stall, as before it
+      const experiment::ErrorStats after = experiment::error_stats(log, t0 + 2.0);
+      EXPECT_LT(after.max_abs_ea[0], 0.05) << "stall at t = " << t0;
+      EXPECT_LT(after.max_abs_ea[1], 0.15) << "stall at t = " << t0;
+      EXPECT_LT(after.max_abs_qu, 0.15) << "stall at t = " << t0;
+    }
+  }
+  std::printf("50 ms stall, input 1 ms after the sample: recovered %d of 12 (linear in qdd beyond the data), "
+              "%d of 12 (plain GP)\n", recovered, recovered_plain);
+}
+
 // Fig. 4(c)/(e): plain EIC with the same S^gp leaves p_a2 uncontrolled and leaves the range.
 TEST(LegGpEic, PlainEicWithTheLearnedModelFalls) {
   ExperimentConfig cfg = load("leg_eic_gp.yaml");

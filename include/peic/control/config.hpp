@@ -56,6 +56,9 @@ struct ExperimentConfig {
   ControllerModelKind model = ControllerModelKind::kPhysical;
   std::string nominal;   ///< nominal model name (model: nominal | gp)
   std::string gp_model;  ///< GP model file, relative to the repository (model: gp)
+  /// model: gp -- beyond the data's qdd range the mean is linear in qdd (true, "linear") or the
+  /// plain GP's, decaying to the prior mean (false, "decay"); control/gp_residual.hpp.
+  bool gp_linear_qdd = true;
   std::string urdf, mjcf;  ///< relative to the repository
   double rate_hz = 400.0;
   double duration_s = 30.0;

@@ -1,11 +1,33 @@
 // A peic::gp model as the learned part of S^gp, eq. (16): channel i is
 // H^e_i (H_a^e channels first, then H_u^e), input x = (q, qd, qdd).
 // Holds the model by reference and its own query workspace.
+//
+// Beyond the data, linear in qdd. The model error H^e = (D - Dbar) qdd + ... is
+// affine in qdd (eq. (16)), but a GP with a squared-exponential kernel decays
+// back to its prior mean away from the data, and so loses the inertia correction
+// where qdd is larger than anything it was trained on. Here each qdd entry is
+// clamped to the range of the model's basis inputs (training points, or a subset
+// or inducing points chosen from them), and the mean is extended linearly
+// beyond that range with the GP's slope at the boundary:
+//   mu(x) = mu(x_c) + sum_i dmu/dqdd_i(x_c) (qdd_i - qdd_c,i).
+// q and qd are left as they are. The variance is taken at the unclamped x, so
+// it still says how far outside the data the query is (the gain schedule,
+// eqs. (19), (21)).
+//
+// Why: after a 50 ms host stall, the leg's commanded accelerations qdd* reach
+// 100-900 rad/s^2, while the data reach 27. Without the extension, the hip row of
+// S^gp falls back to the nominal inertia, which is 1.6-2.5 times the plant's. The
+// real-time loop then chatters in saturation and falls (configs/README.md, "Leg:
+// recovery from a host stall").
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "peic/control/residual_model.hpp"
 #include "peic/gp/gp_model.hpp"
@@ -16,54 +38,153 @@ namespace peic::control {
 class GpResidual final : public ResidualModelImpl<GpResidual> {
  public:
   /// `model` must outlive this object; its sizes must fit `dof` coordinates.
-  GpResidual(const gp::GpModel& model, int dof) : model_(model), ws_(model), dof_(dof), x_(3 * dof), grad_(3 * dof) {
+  /// linear_qdd: extend the mean linearly in qdd beyond the data (above); false: the plain GP.
+  GpResidual(const gp::GpModel& model, int dof, bool linear_qdd = true)
+      : model_(model), ws_(model), dof_(dof), x_(3 * dof), xc_(3 * dof), grad_(3 * dof) {
     if (model.input_dim() != 3 * dof || model.num_outputs() != dof)
       throw std::invalid_argument("GpResidual: the GP model has " + std::to_string(model.input_dim()) + " inputs and " +
                                   std::to_string(model.num_outputs()) + " outputs; x = (q, qd, qdd) needs " +
                                   std::to_string(3 * dof) + " and one output per coordinate (" +
                                   std::to_string(dof) + ")");
+    const double inf = std::numeric_limits<double>::infinity();
+    lo_.assign(3 * dof, -inf);
+    hi_.assign(3 * dof, inf);
+    if (linear_qdd) qdd_data_range(model, dof, lo_, hi_);
   }
   int dof() const override { return dof_; }
   const gp::GpModel& model() const { return model_; }
+  /// The range of input i beyond which the mean is linear (+-inf: no limit; q and qd always).
+  double input_lower(int i) const { return lo_[i]; }
+  double input_upper(int i) const { return hi_[i]; }
 
   void predict(const double* x, VecNd& mean, VecNd& var) noexcept override {
-    for (int i = 0; i < 3 * dof_; ++i) x_[i] = x[i];
+    const bool outside = clamp_into(x);
     mean.resize(dof_);
     var.resize(dof_);
-    gp::predict(model_, ws_, x_, mean, var);
+    gp::predict(model_, ws_, x_, mean, var);  // the variance at the unclamped x
+    if (outside)
+      for (int c = 0; c < dof_; ++c) mean[c] = extended_mean(c);
   }
 
   void predict_mean(const double* x, VecNd& mean) noexcept override {
-    for (int i = 0; i < 3 * dof_; ++i) x_[i] = x[i];
     mean.resize(dof_);
-    gp::predict_mean(model_, ws_, x_, mean);
+    if (!clamp_into(x)) {
+      gp::predict_mean(model_, ws_, x_, mean);
+      return;
+    }
+    for (int c = 0; c < dof_; ++c) mean[c] = extended_mean(c);
   }
 
   /// Vectorized mean, and for Jets the analytic gradient (predict_mean_grad) by the chain rule.
   template <class T>
   T mean_channel_t(int channel, const T* x) const {
-    for (int i = 0; i < 3 * dof_; ++i) x_[i] = value_of(x[i]);
+    double xv[3 * kMaxDof];
+    for (int i = 0; i < 3 * dof_; ++i) xv[i] = value_of(x[i]);
+    const bool outside = clamp_into(xv);
     if constexpr (std::is_same_v<T, double>) {
+      if (outside) return extended_mean(channel);
       ws_.dx = x_ - model_.x_offset();
       return gp::detail::channel_mean(model_.channel(channel), ws_);
     } else {
-      const double mu = gp::predict_mean_grad(model_, ws_, channel, x_, grad_);
+      const double mu = outside ? extended_mean(channel) : gp::predict_mean_grad(model_, ws_, channel, x_, grad_);
       return with_gradient(mu, grad_.data(), x, 3 * dof_);
     }
   }
 
   void fix_inputs(const double* x, const int* free, int k, int c0, int c1) noexcept override {
-    for (int c = c0; c < c1; ++c) gp::fix_inputs(model_, ws_, c, x, free, k);
+    bool is_free[3 * kMaxDof] = {};
+    num_free_ = k;
+    for (int j = 0; j < k; ++j) {
+      free_[j] = free[j];
+      is_free[free[j]] = true;
+    }
+    fixed_outside_ = false;
+    for (int i = 0; i < 3 * dof_; ++i) {
+      fixed_[i] = x[i];
+      fixed_outside_ |= !is_free[i] && (x[i] < lo_[i] || x[i] > hi_[i]);
+    }
+    if (!fixed_outside_)
+      for (int c = c0; c < c1; ++c) gp::fix_inputs(model_, ws_, c, x, free, k);
   }
   double mean_free(int c, const double* xf, double* grad) noexcept override {
-    return gp::mean_free(model_, ws_, c, xf, grad);
+    bool outside = fixed_outside_;
+    for (int j = 0; j < num_free_; ++j) outside |= xf[j] < lo_[free_[j]] || xf[j] > hi_[free_[j]];
+    if (!outside) return gp::mean_free(model_, ws_, c, xf, grad);
+    double xv[3 * kMaxDof];  // beyond the data: the whole extended mean with its exact gradient
+    for (int i = 0; i < 3 * dof_; ++i) xv[i] = fixed_[i];
+    for (int j = 0; j < num_free_; ++j) xv[free_[j]] = xf[j];
+    clamp_into(xv);
+    const double mu = extended_mean(c);
+    for (int j = 0; j < num_free_; ++j) grad[j] = grad_[free_[j]];
+    return mu;
   }
 
  private:
+  /// Per qdd input, the range of the basis inputs over all channels (a channel with
+  /// sqrt(W_i) = 0 does not depend on input i and says nothing about it).
+  static void qdd_data_range(const gp::GpModel& model, int dof, std::vector<double>& lo, std::vector<double>& hi) {
+    for (int i = 2 * dof; i < 3 * dof; ++i) {
+      double a = std::numeric_limits<double>::infinity(), b = -a;
+      for (const gp::GpChannel& ch : model.channels()) {
+        const double s = ch.sqrt_w[i];
+        if (!(s > 0.0) || !std::isfinite(s)) continue;
+        for (int j = 0; j < ch.num_basis(); ++j) {
+          const double v = ch.basis(j, i) / s + model.x_offset()[i];
+          a = std::min(a, v);
+          b = std::max(b, v);
+        }
+      }
+      if (a <= b) {
+        lo[i] = a;
+        hi[i] = b;
+      }
+    }
+  }
+  /// x_ = x, xc_ = x with qdd clamped to the data range; true if any entry was clamped.
+  bool clamp_into(const double* x) const noexcept {
+    bool any = false;
+    for (int i = 0; i < 3 * dof_; ++i) {
+      x_[i] = x[i];
+      xc_[i] = std::clamp(x[i], lo_[i], hi_[i]);
+      any |= xc_[i] != x[i];
+    }
+    return any;
+  }
+  /// Mean of channel c at x_: the GP at xc_ plus the linear extension along the
+  /// clamped entries B, with its exact gradient in grad_:
+  ///   d/dx_b = dmu/dx_b(xc) (b in B),
+  ///   d/dx_a = dmu/dx_a(xc) + sum_{b in B} d2mu/dx_a dx_b(xc) (x_b - xc_b) (a not in B),
+  /// d2mu/dx_a dx_b = s_a s_b sum_j alpha_j e_j (b_ja - u_a)(b_jb - u_b) for a != b.
+  double extended_mean(int c) const noexcept {
+    const gp::GpChannel& ch = model_.channel(c);
+    const int M = ch.num_basis(), nx = 3 * dof_;
+    double mu = gp::predict_mean_grad(model_, ws_, c, xc_, grad_);  // leaves w = alpha e in ws_.t, u in ws_.u
+    auto w = ws_.t.head(M);
+    auto r = ws_.e.head(M);  // r_j = sum_{b in B} s_b (b_jb - u_b) w_j (x_b - xc_b)
+    r.setZero();
+    bool any = false;
+    for (int b = 0; b < nx; ++b) {
+      const double db = x_[b] - xc_[b];
+      if (db == 0.0) continue;
+      mu += grad_[b] * db;
+      r.array() += (ch.sqrt_w[b] * db) * (ch.basis.col(b).array() - ws_.u[b]) * w.array();
+      any = true;
+    }
+    if (any)
+      for (int a = 0; a < nx; ++a)
+        if (x_[a] == xc_[a]) grad_[a] += ch.sqrt_w[a] * ((ch.basis.col(a).array() - ws_.u[a]) * r.array()).sum();
+    return mu;
+  }
+
   const gp::GpModel& model_;
   mutable gp::GpWorkspace ws_;  // query scratch: one GpResidual belongs to one controller (thread)
   int dof_;
-  mutable Eigen::VectorXd x_, grad_;
+  mutable Eigen::VectorXd x_, xc_, grad_;
+  std::vector<double> lo_, hi_;
+  double fixed_[3 * kMaxDof] = {};  // fix_inputs' x
+  int free_[kMaxDof] = {};
+  int num_free_ = 0;
+  bool fixed_outside_ = false;  // a fixed input beyond the data: mean_free takes the extended path
 };
 
 }  // namespace peic::control

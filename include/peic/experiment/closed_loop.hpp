@@ -71,6 +71,16 @@ ControllerStack make_controller(const ExperimentConfig& cfg, const std::string& 
 sim::MujocoPlant make_plant(const ExperimentConfig& cfg, const std::string& repo_root);
 sim::SensorOptions sensor_options(const ExperimentConfig& cfg);
 
+/// A host stall as the plant process meets it: from t_start the controller
+/// produces nothing for hold_periods + zero_periods periods; the plant holds the
+/// last input for hold_periods, then its watchdog applies zero. The sensors keep
+/// sampling (they run in the plant); the controller resumes on a fresh sample.
+struct ControllerOutage {
+  double t_start = 0.0;
+  int hold_periods = 0;
+  int zero_periods = 0;
+};
+
 struct RunOptions {
   double duration_s = 30.0;
   double rate_hz = 400.0;
@@ -79,6 +89,10 @@ struct RunOptions {
   Eigen::MatrixXd joint_from_model;         ///< J of theta = J q (empty: identity), from RobotDescription
   std::vector<control::SumOfSines> excitation;  ///< optional input added to the controller's u (learning)
   bool stop_on_failure = true;
+  std::vector<ControllerOutage> outages;    ///< optional host stalls (robustness tests)
+  /// Physics substeps of each period that still run on the previous input: the
+  /// sample-to-actuation latency of a real-time loop (0: the input acts at once).
+  int input_delay_substeps = 0;
 };
 
 /// The run options of an experiment: duration, rate, balance limit, initial_q, J.
@@ -96,6 +110,7 @@ struct RunLog {
   Eigen::MatrixXd qe;                         ///< BEM estimate qhat_u^e
   Eigen::MatrixXd u;                          ///< applied input
   Eigen::MatrixXd var;                        ///< GP variances (all channels)
+  Eigen::MatrixXd qdd_cmd;                    ///< the controller's qdd* (0 while it was silent)
   Eigen::VectorXi bem_ok, saturated;
   int steps = 0;          ///< rows filled
   bool failed = false;    ///< lost balance or left the joint range

@@ -1,0 +1,176 @@
+// GpResidual beyond the data (control/gp_residual.hpp): inside the data's qdd
+// range it is the plain GP; beyond it the mean is linear in qdd with the GP's
+// slope at the boundary, the variance is the plain GP's at the real x, and every
+// query path (predict, predict_mean, Jets, fix_inputs + mean_free) agrees and
+// stays allocation-free.
+#define EIGEN_RUNTIME_NO_MALLOC
+// Eigen's malloc guard reports through eigen_assert (compiled out under NDEBUG).
+inline bool g_eigen_assert_failed = false;
+#define eigen_assert(x)                     \
+  do {                                      \
+    if (!(x)) g_eigen_assert_failed = true; \
+  } while (false)
+
+#include <Eigen/Core>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "peic/control/gp_residual.hpp"
+#include "peic/gp/train.hpp"
+
+namespace peic::control {
+namespace {
+
+constexpr double kSlope = 0.05;  // the "inertia error" the GP learns: y = kSlope qdd + 0.3 sin q
+double truth(double q, double qdd) { return kSlope * qdd + 0.3 * std::sin(q); }
+
+// One coordinate (dof 1): x = (q, qd, qdd), q in [-0.5, 0.5], qd in [-1, 1], qdd in [-10, 10].
+const gp::GpModel& model() {
+  static const gp::GpModel m = [] {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::normal_distribution<double> noise(0.0, 0.002);
+    const int N = 160;
+    Eigen::MatrixXd X(N, 3), Y(N, 1);
+    for (int i = 0; i < N; ++i) {
+      X.row(i) << 0.5 * u(rng), u(rng), 10.0 * u(rng);
+      Y(i, 0) = truth(X(i, 0), X(i, 2)) + noise(rng);
+    }
+    gp::FitOptions o;
+    o.restarts = 1;
+    o.normalize_inputs = true;
+    o.normalize_targets = true;
+    return gp::fit(X, Y, o);
+  }();
+  return m;
+}
+
+double mean_at(GpResidual& r, double q, double qd, double qdd) {
+  const double x[3] = {q, qd, qdd};
+  VecNd mu;
+  r.predict_mean(x, mu);
+  return mu[0];
+}
+
+TEST(GpResidual, TheQddRangeIsTheDataRange) {
+  GpResidual r(model(), 1);
+  EXPECT_GT(r.input_upper(2), 9.0);
+  EXPECT_LE(r.input_upper(2), 10.0);
+  EXPECT_LT(r.input_lower(2), -9.0);
+  EXPECT_GE(r.input_lower(2), -10.0);
+  for (int i = 0; i < 2; ++i) {  // q and qd are never limited
+    EXPECT_TRUE(std::isinf(r.input_lower(i)));
+    EXPECT_TRUE(std::isinf(r.input_upper(i)));
+  }
+  GpResidual plain(model(), 1, false);
+  EXPECT_TRUE(std::isinf(plain.input_upper(2)));
+}
+
+TEST(GpResidual, InsideTheDataItIsThePlainGp) {
+  GpResidual lin(model(), 1), plain(model(), 1, false);
+  for (double qdd : {-8.0, -1.0, 0.0, 3.5, 8.0}) {
+    const double x[3] = {0.2, -0.3, qdd};
+    VecNd m1, v1, m2, v2;
+    lin.predict(x, m1, v1);
+    plain.predict(x, m2, v2);
+    EXPECT_EQ(m1[0], m2[0]);
+    EXPECT_EQ(v1[0], v2[0]);
+    EXPECT_NEAR(m1[0], truth(0.2, qdd), 0.02);
+  }
+}
+
+TEST(GpResidual, BeyondTheDataTheMeanIsLinearInQdd) {
+  GpResidual lin(model(), 1), plain(model(), 1, false);
+  const double l = model().hyper(0).lengthscales[2];  // the qdd lengthscale (long: y is linear in qdd)
+  for (double qdd : {-300.0, -100.0, 40.0, 100.0, 300.0, lin.input_upper(2) + 5 * l, lin.input_lower(2) - 5 * l}) {
+    const double want = truth(0.2, qdd);
+    // the boundary slope, carried out: within 5 % of the true affine model
+    EXPECT_NEAR(mean_at(lin, 0.2, -0.3, qdd), want, 0.05 * std::abs(want)) << "qdd " << qdd;
+  }
+  // five lengthscales beyond the data the plain GP has decayed to its prior mean
+  for (double qdd : {lin.input_upper(2) + 5 * l, lin.input_lower(2) - 5 * l})
+    EXPECT_LT(std::abs(mean_at(plain, 0.2, -0.3, qdd)), 0.1 * std::abs(truth(0.2, qdd))) << "qdd " << qdd;
+  // continuous across the boundary
+  const double hi = lin.input_upper(2);
+  EXPECT_NEAR(mean_at(lin, 0.2, -0.3, hi - 1e-9), mean_at(lin, 0.2, -0.3, hi + 1e-9), 1e-8);
+  // the variance is the plain GP's at the real x: it still grows away from the data
+  const double x[3] = {0.2, -0.3, 100.0}, x_in[3] = {0.2, -0.3, 5.0};
+  VecNd m1, v1, m2, v2, m3, v3;
+  lin.predict(x, m1, v1);
+  plain.predict(x, m2, v2);
+  lin.predict(x_in, m3, v3);
+  EXPECT_EQ(v1[0], v2[0]);
+  EXPECT_GT(v1[0], 100.0 * v3[0]);
+  EXPECT_EQ(m1[0], mean_at(lin, 0.2, -0.3, 100.0));
+}
+
+TEST(GpResidual, GradientsAgreeOnEveryPathBeyondTheData) {
+  GpResidual r(model(), 1);
+  // central differences with h = 1e-3 (the means carry ~1e-11 of exp rounding)
+  const double h = 1e-3;
+  for (double qdd : {60.0, -150.0, 5.0}) {
+    const double q = 0.1, qd = 0.4;
+    const double fd_qdd = (mean_at(r, q, qd, qdd + h) - mean_at(r, q, qd, qdd - h)) / (2 * h);
+    const double fd_q = (mean_at(r, q + h, qd, qdd) - mean_at(r, q - h, qd, qdd)) / (2 * h);
+    // Jets (the BEM's Ceres path)
+    Jet1 xj[3] = {Jet1(q), Jet1(qd), Jet1(qdd)};
+    xj[2].v[0] = 1.0;
+    const Jet1 mj = r.mean_channel(0, xj);
+    EXPECT_NEAR(mj.a, mean_at(r, q, qd, qdd), 1e-9);
+    EXPECT_NEAR(mj.v[0], fd_qdd, 1e-6 * (1 + std::abs(fd_qdd)));
+    Jet1 xq[3] = {Jet1(q), Jet1(qd), Jet1(qdd)};
+    xq[0].v[0] = 1.0;
+    EXPECT_NEAR(r.mean_channel(0, xq).v[0], fd_q, 1e-6 * (1 + std::abs(fd_q)));
+    // the Newton row solve: qdd free
+    const double x[3] = {q, qd, qdd};
+    const int free_qdd[1] = {2};
+    r.fix_inputs(x, free_qdd, 1, 0, 1);
+    double g = 0.0;
+    const double xf[1] = {qdd};
+    EXPECT_NEAR(r.mean_free(0, xf, &g), mean_at(r, q, qd, qdd), 1e-9);
+    EXPECT_NEAR(g, fd_qdd, 1e-6 * (1 + std::abs(fd_qdd)));
+    // the BEM: q free with qdd fixed (beyond the data: the cross term d2mu/dq dqdd counts)
+    const int free_q[1] = {0};
+    r.fix_inputs(x, free_q, 1, 0, 1);
+    const double qf[1] = {q};
+    EXPECT_NEAR(r.mean_free(0, qf, &g), mean_at(r, q, qd, qdd), 1e-9);
+    EXPECT_NEAR(g, fd_q, 1e-6 * (1 + std::abs(fd_q)));
+  }
+}
+
+TEST(GpResidual, QueriesBeyondTheDataDoNotAllocate) {
+  GpResidual r(model(), 1);
+  const double x[3] = {0.1, 0.4, 250.0};
+  const int free_qdd[1] = {2}, free_q[1] = {0};
+  VecNd mu, var;
+  double g = 0.0, sum = 0.0;
+  const double xf[1] = {300.0};
+  Jet1 xj[3] = {Jet1(0.1), Jet1(0.4), Jet1(250.0)};
+  g_eigen_assert_failed = false;
+  Eigen::internal::set_is_malloc_allowed(false);
+  r.predict(x, mu, var);
+  sum += mu[0] + var[0];
+  r.predict_mean(x, mu);
+  sum += mu[0] + r.mean_channel(0, x) + r.mean_channel(0, xj).a;
+  r.fix_inputs(x, free_qdd, 1, 0, 1);
+  sum += r.mean_free(0, xf, &g);
+  r.fix_inputs(x, free_q, 1, 0, 1);
+  sum += r.mean_free(0, x, &g);
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_FALSE(g_eigen_assert_failed) << "a query beyond the data allocated";
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+TEST(GpResidual, NonFiniteInputsGiveNonFiniteMeansNotACrash) {
+  GpResidual r(model(), 1);
+  const double x[3] = {0.1, 0.4, std::nan("")};
+  VecNd mu, var;
+  r.predict(x, mu, var);
+  EXPECT_FALSE(std::isfinite(mu[0]));  // the controller then commands zero (controller.hpp)
+  EXPECT_GE(var[0], 0.0);
+}
+
+}  // namespace
+}  // namespace peic::control
