@@ -137,6 +137,14 @@ TEST(GpResidual, GradientsAgreeOnEveryPathBeyondTheData) {
     const double qf[1] = {q};
     EXPECT_NEAR(r.mean_free(0, qf, &g), mean_at(r, q, qd, qdd), 1e-9);
     EXPECT_NEAR(g, fd_q, 1e-6 * (1 + std::abs(fd_q)));
+    // two free inputs, q and qdd, only qdd beyond the data (the cross term again)
+    const int free_both[2] = {0, 2};
+    r.fix_inputs(x, free_both, 2, 0, 1);
+    double g2[2] = {0.0, 0.0};
+    const double xf2[2] = {q, qdd};
+    EXPECT_NEAR(r.mean_free(0, xf2, g2), mean_at(r, q, qd, qdd), 1e-9);
+    EXPECT_NEAR(g2[0], fd_q, 1e-6 * (1 + std::abs(fd_q)));
+    EXPECT_NEAR(g2[1], fd_qdd, 1e-6 * (1 + std::abs(fd_qdd)));
   }
 }
 

@@ -92,30 +92,63 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
   }
 
   void fix_inputs(const double* x, const int* free, int k, int c0, int c1) noexcept override {
-    bool is_free[3 * kMaxDof] = {};
+    clamp_into(x);  // the fixed inputs' part of the kernel at their clamped values
     num_free_ = k;
+    bool is_free[3 * kMaxDof] = {};
     for (int j = 0; j < k; ++j) {
       free_[j] = free[j];
       is_free[free[j]] = true;
     }
-    fixed_outside_ = false;
-    for (int i = 0; i < 3 * dof_; ++i) {
-      fixed_[i] = x[i];
-      fixed_outside_ |= !is_free[i] && (x[i] < lo_[i] || x[i] > hi_[i]);
-    }
-    if (!fixed_outside_)
-      for (int c = c0; c < c1; ++c) gp::fix_inputs(model_, ws_, c, x, free, k);
+    num_fixed_out_ = 0;
+    for (int i = 0; i < 3 * dof_; ++i)
+      if (!is_free[i] && xc_[i] != x_[i]) {
+        fixed_out_[num_fixed_out_] = i;
+        fixed_xc_[num_fixed_out_] = xc_[i];
+        fixed_delta_[num_fixed_out_++] = x_[i] - xc_[i];
+      }
+    for (int c = c0; c < c1; ++c) gp::fix_inputs(model_, ws_, c, xc_.data(), free, k);
   }
+  /// The prepared query (fix_inputs) with the free inputs at xf; beyond the data the extended
+  /// mean, its exact gradient along the free inputs in O(M (k + clamped inputs)).
   double mean_free(int c, const double* xf, double* grad) noexcept override {
-    bool outside = fixed_outside_;
-    for (int j = 0; j < num_free_; ++j) outside |= xf[j] < lo_[free_[j]] || xf[j] > hi_[free_[j]];
+    double xfc[kMaxDof];
+    bool outside = num_fixed_out_ > 0;
+    for (int j = 0; j < num_free_; ++j) {
+      xfc[j] = std::clamp(xf[j], lo_[free_[j]], hi_[free_[j]]);
+      outside |= xfc[j] != xf[j];
+    }
     if (!outside) return gp::mean_free(model_, ws_, c, xf, grad);
-    double xv[3 * kMaxDof];  // beyond the data: the whole extended mean with its exact gradient
-    for (int i = 0; i < 3 * dof_; ++i) xv[i] = fixed_[i];
-    for (int j = 0; j < num_free_; ++j) xv[free_[j]] = xf[j];
-    clamp_into(xv);
-    const double mu = extended_mean(c);
-    for (int j = 0; j < num_free_; ++j) grad[j] = grad_[free_[j]];
+    const gp::GpChannel& ch = model_.channel(c);
+    const int M = ch.num_basis();
+    // the GP at the clamped point: w = alpha e, mean and gradient along the free inputs
+    double uf[kMaxDof];
+    auto w = ws_.t.head(M);
+    w = ws_.d_fixed.col(c).head(M);
+    for (int j = 0; j < num_free_; ++j) {
+      const int i = free_[j];
+      uf[j] = ch.sqrt_w[i] * (xfc[j] - model_.x_offset()[i]);
+      w.array() += (ch.basis.col(i).array() - uf[j]).square();
+    }
+    gp::detail::exp_scaled(w, -0.5);
+    w.array() *= ch.alpha.array();
+    double mu = ch.prior_mean + w.sum();
+    for (int j = 0; j < num_free_; ++j)
+      grad[j] = ch.sqrt_w[free_[j]] * ((ch.basis.col(free_[j]).array() - uf[j]) * w.array()).sum();
+    auto r = ws_.e.head(M);  // r_j = sum_{b clamped} s_b (b_jb - u_b) w_j (x_b - xc_b)
+    r.setZero();
+    auto add_clamped = [&](int i, double u, double delta, double g) {
+      mu += g * delta;
+      r.array() += (ch.sqrt_w[i] * delta) * (ch.basis.col(i).array() - u) * w.array();
+    };
+    for (int j = 0; j < num_fixed_out_; ++j) {
+      const int i = fixed_out_[j];
+      const double u = ch.sqrt_w[i] * (fixed_xc_[j] - model_.x_offset()[i]);
+      add_clamped(i, u, fixed_delta_[j], ch.sqrt_w[i] * ((ch.basis.col(i).array() - u) * w.array()).sum());
+    }
+    for (int j = 0; j < num_free_; ++j)
+      if (xfc[j] != xf[j]) add_clamped(free_[j], uf[j], xf[j] - xfc[j], grad[j]);
+    for (int j = 0; j < num_free_; ++j)  // cross terms for the free inputs inside the data
+      if (xfc[j] == xf[j]) grad[j] += ch.sqrt_w[free_[j]] * ((ch.basis.col(free_[j]).array() - uf[j]) * r.array()).sum();
     return mu;
   }
 
@@ -181,10 +214,12 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
   int dof_;
   mutable Eigen::VectorXd x_, xc_, grad_;
   std::vector<double> lo_, hi_;
-  double fixed_[3 * kMaxDof] = {};  // fix_inputs' x
   int free_[kMaxDof] = {};
   int num_free_ = 0;
-  bool fixed_outside_ = false;  // a fixed input beyond the data: mean_free takes the extended path
+  int fixed_out_[3 * kMaxDof] = {};      // fix_inputs: the fixed inputs beyond the data ...
+  double fixed_xc_[3 * kMaxDof] = {};     // ... their clamped values ...
+  double fixed_delta_[3 * kMaxDof] = {};  // ... and x - x_c along them
+  int num_fixed_out_ = 0;
 };
 
 }  // namespace peic::control
