@@ -143,10 +143,15 @@ class Lockstep(unittest.TestCase):
             self.assertTrue(answer, "no command answered the NaN state")
             self.assertTrue(all(int(e["mode_or_status"]) == 1 for e in answer), answer)  # MODE_SAFE_STOP
             self.assertTrue(all(float(v) == 0.0 for e in answer for v in e["values"].split()), answer)
-            later = [e for e in events if e["type"] == "command" and 401 <= int(e["sequence"]) <= 1000]
-            self.assertEqual(len({int(e["sequence"]) for e in later}), 600, "a later state went unanswered")
-            self.assertTrue(all(int(e["mode_or_status"]) == 0 for e in later), "control did not resume")
+            # Every later state answered by a control step: the controller's own log (lcm-logger,
+            # a UDP listener, may miss a few messages of a full-speed lockstep run on a loaded machine).
             ctl = run.json("ctl.json")
+            self.assertEqual(ctl["telemetry_dropped"], 0)
+            stepped = {int(r["sequence"]) for r in read_csv(run.files["ctl.csv"])}
+            self.assertEqual(len(stepped & set(range(401, 1001))), 600, "a later state went unanswered")
+            later = [e for e in events if e["type"] == "command" and 401 <= int(e["sequence"]) <= 1000]
+            self.assertGreater(len({int(e["sequence"]) for e in later}), 540, "the log lost most later commands")
+            self.assertTrue(all(int(e["mode_or_status"]) == 0 for e in later), "control did not resume")
             self.assertGreaterEqual(ctl["safe_stops"], 1)
             self.assertEqual(ctl["states"]["non_finite"], 1)
             self.assertFalse(run.json("plant.json")["diverged"])
