@@ -32,8 +32,7 @@ int main(int argc, char** argv) {
   if (args.positional().size() != 1) args.fail("one CONFIG.yaml is needed");
   const std::string csv = args.str("csv"), repo = peic::cli::data_root(args);
   const double duration = args.num("duration", -1), bem_budget_ms = args.num("bem-time-budget-ms", -1);
-  const long delay = args.integer("input-delay-substeps", 0);
-  if (delay < 0) args.fail("--input-delay-substeps must be >= 0");
+  const long delay = args.integer("input-delay-substeps", 0);  // checked by the run (RunSetup)
   peic::experiment::ControllerOutage stall;
   if (args.has("stall")) {
     char tail = 0;

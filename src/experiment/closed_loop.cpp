@@ -136,6 +136,22 @@ RunSetup::RunSetup(const sim::MujocoPlant& plant, const sim::SensorModel& sensor
   substeps = substeps_per_period(plant, opt.rate_hz, who);
   if (sensors.size() != N) throw Error(who + ": sensor model size does not match the plant");
   K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
+  if (opt.input_delay_substeps < 0 || opt.input_delay_substeps > substeps)
+    throw Error(who + ": input_delay_substeps " + std::to_string(opt.input_delay_substeps) + " is not in [0, " +
+                std::to_string(substeps) + "] (the physics substeps of a period)");
+  for (const ControllerOutage& o : opt.outages) {
+    if (!(o.t_start >= 0.0) || !std::isfinite(o.t_start) || o.hold_periods < 0 || o.zero_periods < 0)
+      throw Error(who + ": an outage needs t_start >= 0 and hold_periods, zero_periods >= 0");
+    const int k0 = static_cast<int>(std::lround(o.t_start / T));
+    outage_windows.push_back({k0, k0 + o.hold_periods, k0 + o.hold_periods + o.zero_periods});
+  }
+}
+
+int RunSetup::outage_at(int k) const {
+  int what = 0;
+  for (const OutageWindow& w : outage_windows)
+    if (k >= w.begin && k < w.end) what = k < w.zero_from ? 1 : 2;
+  return what;
 }
 
 void RunSetup::start(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt) const {
@@ -170,22 +186,14 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
     reading.t = t;
     reading.q = qm;
     reading.qd = qdm;
-    int outage_period = -1;  // period within a host stall (controller silent), else -1
-    const ControllerOutage* outage = nullptr;
-    for (const ControllerOutage& o : opt.outages) {
-      const int k0 = static_cast<int>(std::lround(o.t_start / T));
-      if (k >= k0 && k < k0 + o.hold_periods + o.zero_periods) {
-        outage_period = k - k0;
-        outage = &o;
-      }
-    }
-    if (!outage) {
+    const int outage = rs.outage_at(k);  // 0: none; 1: the plant holds; 2: its watchdog zeroes
+    if (outage == 0) {
       controller.step(reading, t, cmd);
       u = cmd.u;
-    } else if (outage_period >= outage->hold_periods) {
+    } else if (outage == 2) {
       u.setZero();  // the plant's watchdog
     }  // else: the plant holds the last input
-    if (!outage && !opt.excitation.empty()) {
+    if (outage == 0 && !opt.excitation.empty()) {
       for (int i = 0; i < n; ++i) {
         double x, xd, xdd;
         opt.excitation[i].eval(t, x, xd, xdd);
@@ -201,7 +209,7 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
     const control::ControllerData& d = controller.data();
     log.qa_ref.row(k) = Eigen::VectorXd(d.qa_ref).transpose();
     log.qe.row(k) = Eigen::VectorXd(d.qe).transpose();
-    if (!outage) log.qdd_cmd.row(k) = Eigen::VectorXd(d.qdd_cmd).transpose();
+    if (outage == 0) log.qdd_cmd.row(k) = Eigen::VectorXd(d.qdd_cmd).transpose();
     log.var.row(k) = Eigen::VectorXd(d.var).transpose();
     log.u.row(k) = u.transpose();
     log.bem_ok[k] = cmd.bem_ok;
@@ -209,7 +217,7 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
     log.steps = k + 1;
 
     // zero-order hold over the control period, after the latency
-    const int delay = std::clamp(opt.input_delay_substeps, 0, substeps);
+    const int delay = opt.input_delay_substeps;  // in [0, substeps] (RunSetup)
     if (delay > 0) {
       plant.set_input(u_prev);
       plant.step(delay);

@@ -54,3 +54,8 @@ add_test(NAME apps.closed_loop_stall_physical_leg_recovers
   COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_peic_physical.yaml --duration 8
           --bem-time-budget-ms 0 --stall 4.8,3,6 --input-delay-substeps 1)
 set_tests_properties(apps.closed_loop_stall_physical_leg_recovers PROPERTIES LABELS integration)
+# ... and a latency longer than the period is an error, not silently clamped.
+add_test(NAME apps.closed_loop_rejects_input_delay_beyond_the_period
+  COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_peic_physical.yaml --duration 1 --input-delay-substeps 9)
+set_tests_properties(apps.closed_loop_rejects_input_delay_beyond_the_period PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "input_delay_substeps 9 is not in \\[0, 5\\]")

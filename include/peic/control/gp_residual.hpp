@@ -132,23 +132,22 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
     gp::detail::exp_scaled(w, -0.5);
     w.array() *= ch.alpha.array();
     double mu = ch.prior_mean + w.sum();
-    for (int j = 0; j < num_free_; ++j)
-      grad[j] = ch.sqrt_w[free_[j]] * ((ch.basis.col(free_[j]).array() - uf[j]) * w.array()).sum();
-    auto r = ws_.e.head(M);  // r_j = sum_{b clamped} s_b (b_jb - u_b) w_j (x_b - xc_b)
+    for (int j = 0; j < num_free_; ++j) grad[j] = slope(ch, w, free_[j], uf[j]);
+    auto r = ws_.e.head(M);
     r.setZero();
-    auto add_clamped = [&](int i, double u, double delta, double g) {
-      mu += g * delta;
-      r.array() += (ch.sqrt_w[i] * delta) * (ch.basis.col(i).array() - u) * w.array();
-    };
     for (int j = 0; j < num_fixed_out_; ++j) {
       const int i = fixed_out_[j];
       const double u = ch.sqrt_w[i] * (fixed_xc_[j] - model_.x_offset()[i]);
-      add_clamped(i, u, fixed_delta_[j], ch.sqrt_w[i] * ((ch.basis.col(i).array() - u) * w.array()).sum());
+      mu += slope(ch, w, i, u) * fixed_delta_[j];
+      add_cross(ch, w, i, u, fixed_delta_[j], r);
     }
     for (int j = 0; j < num_free_; ++j)
-      if (xfc[j] != xf[j]) add_clamped(free_[j], uf[j], xf[j] - xfc[j], grad[j]);
+      if (xfc[j] != xf[j]) {
+        mu += grad[j] * (xf[j] - xfc[j]);
+        add_cross(ch, w, free_[j], uf[j], xf[j] - xfc[j], r);
+      }
     for (int j = 0; j < num_free_; ++j)  // cross terms for the free inputs inside the data
-      if (xfc[j] == xf[j]) grad[j] += ch.sqrt_w[free_[j]] * ((ch.basis.col(free_[j]).array() - uf[j]) * r.array()).sum();
+      if (xfc[j] == xf[j]) grad[j] += slope(ch, r, free_[j], uf[j]);
     return mu;
   }
 
@@ -193,20 +192,29 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
     const int M = ch.num_basis(), nx = 3 * dof_;
     double mu = gp::predict_mean_grad(model_, ws_, c, xc_, grad_);  // leaves w = alpha e in ws_.t, u in ws_.u
     auto w = ws_.t.head(M);
-    auto r = ws_.e.head(M);  // r_j = sum_{b in B} s_b (b_jb - u_b) w_j (x_b - xc_b)
+    auto r = ws_.e.head(M);
     r.setZero();
     bool any = false;
-    for (int b = 0; b < nx; ++b) {
-      const double db = x_[b] - xc_[b];
-      if (db == 0.0) continue;
-      mu += grad_[b] * db;
-      r.array() += (ch.sqrt_w[b] * db) * (ch.basis.col(b).array() - ws_.u[b]) * w.array();
-      any = true;
-    }
+    for (int b = 0; b < nx; ++b)
+      if (x_[b] != xc_[b]) {
+        mu += grad_[b] * (x_[b] - xc_[b]);
+        add_cross(ch, w, b, ws_.u[b], x_[b] - xc_[b], r);
+        any = true;
+      }
     if (any)
       for (int a = 0; a < nx; ++a)
-        if (x_[a] == xc_[a]) grad_[a] += ch.sqrt_w[a] * ((ch.basis.col(a).array() - ws_.u[a]) * r.array()).sum();
+        if (x_[a] == xc_[a]) grad_[a] += slope(ch, r, a, ws_.u[a]);
     return mu;
+  }
+  /// s_i sum_j v_j (b_ji - u_i): with v = w = alpha e, dmu/dx_i; with v = r, the cross term
+  /// sum_{b in B} d2mu/dx_i dx_b (x_b - xc_b) of extended_mean.
+  static double slope(const gp::GpChannel& ch, const Eigen::Ref<const Eigen::VectorXd>& v, int i, double u) noexcept {
+    return ch.sqrt_w[i] * ((ch.basis.col(i).array() - u) * v.array()).sum();
+  }
+  /// r_j += s_b (b_jb - u_b) w_j (x_b - xc_b): the clamped input b's part of the cross terms.
+  static void add_cross(const gp::GpChannel& ch, const Eigen::Ref<const Eigen::VectorXd>& w, int b, double u,
+                        double delta, Eigen::Ref<Eigen::VectorXd> r) noexcept {
+    r.array() += (ch.sqrt_w[b] * delta) * (ch.basis.col(b).array() - u) * w.array();
   }
 
   const gp::GpModel& model_;

@@ -126,8 +126,9 @@ int substeps_per_period(const sim::MujocoPlant& plant, double rate_hz, const std
 RunLog make_run_log(int n, int m, int K);
 
 /// What a run of `plant` and `sensors` under `opt` needs, checked (throws
-/// peic::Error naming `who`): sizes, steps, substeps per period and the map
-/// q = J^-1 theta. start() resets the plant to q0 at rest and the sensors.
+/// peic::Error naming `who`): sizes, steps, substeps per period, the map
+/// q = J^-1 theta, the input latency and the outages. start() resets the plant
+/// to q0 at rest and the sensors.
 struct RunSetup {
   RunSetup(const sim::MujocoPlant& plant, const sim::SensorModel& sensors, const RunOptions& opt,
            const std::string& who);
@@ -138,6 +139,13 @@ struct RunSetup {
 
   Eigen::VectorXd to_model(const Eigen::VectorXd& theta) const { return mapped ? Eigen::VectorXd(model_from_joint * theta) : theta; }
   RunLog make_log() const { return make_run_log(n, m, K); }
+  /// opt.outages as control periods [begin, end), the watchdog's zero from zero_from.
+  struct OutageWindow {
+    int begin, zero_from, end;
+  };
+  std::vector<OutageWindow> outage_windows;
+  /// At period k: 0 no outage, 1 the plant holds the last input, 2 it applies zero.
+  int outage_at(int k) const;
   void start(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt) const;
 };
 
