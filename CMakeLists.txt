@@ -18,9 +18,16 @@ include(GNUInstallDirs)
 include(PeicDependencies)   # finds every dependency, names the Debian package when one is missing
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
-# Sanitizers for the hardening runs (scripts/test-sanitize), e.g. address,undefined.
-set(PEIC_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (empty: none)")
+# Sanitizers for the hardening runs (scripts/test-sanitize): address,undefined
+# (the default run) or thread (--thread; ThreadSanitizer cannot be combined with
+# address or leak, but may be with undefined).
+set(PEIC_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (empty: none), e.g. address,undefined or thread")
 if(PEIC_SANITIZE)
+  string(REPLACE "," ";" _peic_sanitizers "${PEIC_SANITIZE}")
+  if("thread" IN_LIST _peic_sanitizers AND ("address" IN_LIST _peic_sanitizers OR "leak" IN_LIST _peic_sanitizers))
+    message(FATAL_ERROR "PEIC_SANITIZE=${PEIC_SANITIZE}: ThreadSanitizer cannot be combined with address or leak; "
+                        "use -DPEIC_SANITIZE=thread in a separate build directory (scripts/test-sanitize --thread)")
+  endif()
   add_compile_options(-fsanitize=${PEIC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${PEIC_SANITIZE})
 endif()
@@ -117,6 +124,9 @@ if(PEIC_BUILD_APPS)
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 install(DIRECTORY models configs DESTINATION ${CMAKE_INSTALL_DATADIR}/peic)
+# The Python module peic.launch (starts and tears down a run's processes; peic_experiment uses it).
+install(DIRECTORY python/peic DESTINATION lib/python3/dist-packages
+  PATTERN __pycache__ EXCLUDE)
 install(EXPORT peicTargets NAMESPACE peic:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)
 configure_package_config_file(cmake/peicConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/peicConfig.cmake

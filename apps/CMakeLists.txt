@@ -10,19 +10,31 @@ function(peic_app name)
 endfunction()
 
 
-# GP models: train / predict / info / export-header (peic::gp)
-peic_app(peic_gp SOURCES peic_gp.cpp LIBS peic::peic)
+# Command lines (CLI11) and JSON files (nlohmann-json) of the programs: Debian
+# packages libcli11-dev and nlohmann-json3-dev.
+find_package(CLI11 CONFIG QUIET)
+if(NOT CLI11_FOUND)
+  message(FATAL_ERROR "CLI11 not found: install the Debian package libcli11-dev (scripts/setup)")
+endif()
+find_package(nlohmann_json 3 CONFIG QUIET)
+if(NOT nlohmann_json_FOUND)
+  message(FATAL_ERROR "nlohmann_json not found: install the Debian package nlohmann-json3-dev (scripts/setup)")
+endif()
 
-# peic_closed_loop: runs one experiment config in-process (controller + MuJoCo plant + sensors).
-peic_app(peic_closed_loop SOURCES closed_loop_main.cpp LIBS peic_cli peic_experiment_lib)
-peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic::peic peic::sim)
-
-# Command-line helpers shared by the programs.
-add_library(peic_cli STATIC common/cli.cpp)
-target_include_directories(peic_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Helpers shared by the programs: the command line's conventions, the JSON files.
+add_library(peic_cli STATIC common/cli.cpp common/summary_json.cpp)
+target_include_directories(peic_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(peic_cli PRIVATE
   PEIC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}"
   PEIC_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/peic")
+
+# GP models: train / predict / info / export-header (peic::gp)
+peic_app(peic_gp SOURCES peic_gp.cpp LIBS peic_cli peic::peic)
+
+# peic_closed_loop: runs one experiment config in-process (controller + MuJoCo plant + sensors).
+peic_app(peic_closed_loop SOURCES closed_loop_main.cpp LIBS peic_cli peic_experiment_lib)
+peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic_cli peic::peic peic::sim)
 
 # The two processes of a run over LCM: the MuJoCo plant and the real-time controller.
 peic_app(peic_plant SOURCES peic_plant.cpp LIBS peic_cli peic_experiment_lib peic::lcm)
@@ -39,4 +51,4 @@ peic_app(peic_lcm_log SOURCES peic_lcm_log.cpp LIBS peic_cli peic::lcm)
 peic_app(peic_lcm_inject SOURCES peic_lcm_inject.cpp LIBS peic_cli peic::lcm)
 # Faults between plant and controller: drop, delay, duplicate, reorder, corrupt (robustness tests).
 peic_app(peic_lcm_fault_proxy SOURCES peic_lcm_fault_proxy.cpp LIBS peic_cli peic::lcm)
-install(FILES peic_figures.py peic_lcm_procs.py DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES peic_figures.py DESTINATION ${CMAKE_INSTALL_BINDIR})

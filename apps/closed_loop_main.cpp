@@ -11,44 +11,50 @@
 namespace {
 const char* kUsage =
     "usage: peic_closed_loop CONFIG.yaml [options]\n"
-    "Runs one experiment in-process (controller + MuJoCo plant + sensor model) and prints mean +- std of |e|.\n"
-    "  --csv FILE               write the run log (one row per control step)\n"
-    "  --duration S             seconds (default: the config's)\n"
-    "  --gp-model FILE          GP model for a GP-based controller (default: the config's)\n"
-    "  --plant-model FILE       another MJCF of the same robot\n"
-    "  --bem-time-budget-ms MS  BEM time budget (0: none, deterministic; default: the config's)\n"
-    "  --repo DIR               where the config's relative paths start (default: the source tree)\n"
-    "  --stall T,HOLD,ZERO      a host stall at T s: the controller silent for HOLD + ZERO periods, the plant\n"
-    "                           holding its last input for HOLD periods, then zero (its watchdog)\n"
-    "  --input-delay-substeps N physics substeps per period still on the previous input (real-time latency)\n"
-    "  --gp-qdd-beyond-data M   linear | decay (default: the config's controller.gp_qdd_beyond_data)\n"
-    "Exit status: 0 bounded, 1 the run failed (fell, left the joint range), 2 usage or setup error.\n";
+    "Runs one experiment in-process (controller + MuJoCo plant + sensor model) and prints mean +- std of |e|.";
+const char* kFooter = "Exit status: 0 bounded, 1 the run failed (fell, left the joint range), 2 usage or setup error.";
 }  // namespace
 
 int main(int argc, char** argv) {
-  peic::cli::Args args(argc, argv, kUsage);
-  args.allow({"csv", "duration", "gp-model", "plant-model", "bem-time-budget-ms", "repo", "stall",
-              "input-delay-substeps", "gp-qdd-beyond-data"});
-  if (args.positional().size() != 1) args.fail("one CONFIG.yaml is needed");
-  const std::string csv = args.str("csv"), repo = peic::cli::data_root(args);
-  const double duration = args.num("duration", -1), bem_budget_ms = args.num("bem-time-budget-ms", -1);
-  const long delay = args.integer("input-delay-substeps", 0);  // checked by the run (RunSetup)
+  peic::cli::App app("peic_closed_loop", kUsage, kFooter);
+  std::string config, csv, gp_model, plant_model, repo_arg, stall_text, qdd_mode;
+  double duration = -1, bem_budget_ms = -1;
+  long delay = 0;  // checked by the run (RunSetup)
+  app.add_option("CONFIG.yaml", config, "the experiment config")->required();
+  app.add_option("--csv", csv, "write the run log (one row per control step)")->option_text("FILE");
+  app.add_option("--duration", duration, "seconds (default: the config's)")->option_text("S");
+  app.add_option("--gp-model", gp_model, "GP model for a GP-based controller (default: the config's)")
+      ->option_text("FILE");
+  app.add_option("--plant-model", plant_model, "another MJCF of the same robot")->option_text("FILE");
+  app.add_option("--bem-time-budget-ms", bem_budget_ms, "BEM time budget (0: none, deterministic; default: the config's)")
+      ->option_text("MS");
+  app.add_option("--repo", repo_arg, "where the config's relative paths start (default: the source tree)")
+      ->option_text("DIR");
+  CLI::Option* stall_opt = app.add_option("--stall", stall_text,
+                                          "a host stall at T s: the controller silent for HOLD + ZERO periods, the plant\n"
+                                          "holding its last input for HOLD periods, then zero (its watchdog)")
+                               ->option_text("T,HOLD,ZERO");
+  app.add_option("--input-delay-substeps", delay,
+                 "physics substeps per period still on the previous input (real-time latency)")
+      ->option_text("N");
+  app.add_option("--gp-qdd-beyond-data", qdd_mode, "linear | decay (default: the config's controller.gp_qdd_beyond_data)")
+      ->option_text("M")
+      ->check(peic::cli::one_of({"linear", "decay"}));
+  app.parse_or_exit(argc, argv);
+  const std::string repo = peic::cli::data_root(repo_arg);
   peic::experiment::ControllerOutage stall;
-  if (args.has("stall")) {
+  if (stall_opt->count() > 0) {
     char tail = 0;
-    if (std::sscanf(args.str("stall").c_str(), "%lf,%d,%d%c", &stall.t_start, &stall.hold_periods, &stall.zero_periods,
+    if (std::sscanf(stall_text.c_str(), "%lf,%d,%d%c", &stall.t_start, &stall.hold_periods, &stall.zero_periods,
                     &tail) != 3 ||
         !(stall.t_start >= 0) || stall.hold_periods < 0 || stall.zero_periods < 0)
-      args.fail("--stall expects T,HOLD,ZERO (T >= 0 s, periods >= 0), got '" + args.str("stall") + "'");
+      app.fail("--stall expects T,HOLD,ZERO (T >= 0 s, periods >= 0), got '" + stall_text + "'");
   }
-  const std::string qdd_mode = args.str("gp-qdd-beyond-data");
-  if (!qdd_mode.empty() && qdd_mode != "linear" && qdd_mode != "decay")
-    args.fail("--gp-qdd-beyond-data expects linear or decay, got '" + qdd_mode + "'");
   try {
     using namespace peic;
-    ExperimentConfig cfg = load_experiment_config(args.positional()[0]);
-    if (args.has("gp-model")) cfg.gp_model = cli::absolute(args.str("gp-model"));
-    if (args.has("plant-model")) cfg.mjcf = cli::absolute(args.str("plant-model"));
+    ExperimentConfig cfg = load_experiment_config(config);
+    if (!gp_model.empty()) cfg.gp_model = cli::absolute(gp_model);
+    if (!plant_model.empty()) cfg.mjcf = cli::absolute(plant_model);
     if (bem_budget_ms >= 0) cfg.bem.time_budget_s = bem_budget_ms * 1e-3;  // 0: deterministic, no wall-clock budget
     if (!qdd_mode.empty()) cfg.gp_linear_qdd = qdd_mode == "linear";
     auto stack = experiment::make_controller(cfg, repo);
@@ -57,7 +63,7 @@ int main(int argc, char** argv) {
     experiment::RunOptions opt = experiment::run_options(cfg);  // incl. the robot's joint_from_model
     if (duration > 0) opt.duration_s = duration;
     opt.input_delay_substeps = static_cast<int>(delay);
-    if (args.has("stall")) opt.outages.push_back(stall);
+    if (stall_opt->count() > 0) opt.outages.push_back(stall);
     const experiment::RunLog log = experiment::run_closed_loop(plant, sensors, *stack.controller, opt);
     const experiment::ErrorStats s = experiment::error_stats(log);
     std::printf("%s: %s, %d steps (%.2f s), bem failures %ld (timeouts %ld), saturated steps %ld\n", cfg.name.c_str(),

@@ -11,7 +11,8 @@
 //  * safety: a stale state, a non-finite or out-of-range reading, or the
 //    plant's fault flag -> safe command (zero input), counted; if it lasts
 //    longer than --grace-s, a clean exit with status 3 and the reason.
-//  * SIGINT/SIGTERM: safe command, flush, results, exit 0.
+//  * SIGINT/SIGTERM, or the plant's end of run (a state flagged
+//    STATUS_END_OF_RUN): shutdown command, flush, results, exit 0.
 #include <signal.h>
 
 #include <lcm/lcm-cpp.hpp>
@@ -38,33 +39,25 @@ namespace {
 
 const char* kUsage =
     "usage: peic_controller --config EXPERIMENT.yaml [options]\n"
-    "Runs the experiment's controller in a fixed-rate loop against a plant over LCM.\n"
-    "  --config FILE          experiment config (robot, law, model, GP file, gains, trajectory, rate)\n"
-    "  --gp-model FILE        GP model file for a GP-based controller (default: the config's)\n"
-    "  --bem-time-budget-ms MS  wall-clock budget of one BEM solve (0: none; default: the config's, none with --trigger state)\n"
-    "  --trigger clock|state  clock: fixed rate on absolute deadlines (default); state: one step per new state (lockstep)\n"
-    "  --realtime POLICY      ignore | preferred (default: try, warn once) | required (exit 1 without it)\n"
-    "  --priority N           SCHED_FIFO priority (default 80)   --cpu N  pin the loop to CPU N\n"
-    "  --phase-lock-us US     clock trigger: wake US after the plant's state arrives (0: free-running; default 300)\n"
-    "  --stale-periods K      a state older than K periods -> safe command (default 2)\n"
-    "  --stale-ms MS          the same in milliseconds (overrides; default for --trigger state: 200)\n"
-    "  --grace-s S            a safety reaction lasting longer than S -> exit 3 (default 0.25)\n"
-    "  --wait-first-s S       exit 3 when no state came within S at start (default 10)\n"
-    "  --velocity-limit V     |qd| beyond V rad/s is an out-of-range reading (default 100)\n"
-    "  --lcm-url URL          (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152)\n"
-    "  --state-channel NAME   (default PEIC_STATE)  --command-channel NAME (default PEIC_COMMAND)\n"
-    "  --status-channel NAME  telemetry (default PEIC_STATUS)  --status-every K  publish every K-th step (default 4)\n"
-    "  --sender-id N          this controller's id (default 2)  --plant-id N  accept states only from N (default 1)\n"
-    "  --log-csv FILE         one row per step (written by the logger thread)\n"
-    "  --results FILE         JSON summary: latencies, deadline misses, safety reactions\n"
-    "  --progress-s S         every S seconds a progress line on stderr (cycles, misses, safe stops, max |q_u|)\n"
-    "  --repo DIR             where the config's relative paths start (default: the source tree)\n"
-    "Exit status: 0 stopped by SIGINT/SIGTERM, 1 setup error, 2 usage, 3 safety exit (reason on stderr).\n";
+    "Runs the experiment's controller in a fixed-rate loop against a plant over LCM.";
+const char* kFooter =
+    "Exit status: 0 stopped by SIGINT/SIGTERM or the plant ended the run, 1 setup error, 2 usage,\n"
+    "3 safety exit (reason on stderr).";
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 
+const char* const kEndOfRun = "the plant ended the run";
+
 enum SafetyReason : int { kNone = 0, kStale = 1, kNonFinite = 2, kOutOfRange = 4, kPlantFault = 8 };
+
+const char* reason_name(int r) {
+  if (r & kNonFinite) return "non_finite";
+  if (r & kOutOfRange) return "out_of_range";
+  if (r & kPlantFault) return "plant_fault";
+  if (r & kStale) return "stale";
+  return "none";
+}
 
 const char* reason_text(int r) {
   if (r & kNonFinite) return "non-finite reading in the state";
@@ -89,56 +82,104 @@ struct CycleRecord {
 }  // namespace
 
 int main(int argc, char** argv) {
-  peic::cli::Args args(argc, argv, kUsage);
-  args.allow({"config", "trigger", "realtime", "priority", "cpu", "stale-periods", "stale-ms", "grace-s", "wait-first-s",
-              "velocity-limit", "lcm-url", "state-channel", "command-channel", "status-channel", "status-every",
-              "sender-id", "plant-id", "log-csv", "results", "repo", "phase-lock-us", "gp-model", "bem-time-budget-ms",
-              "progress-s"});
-  const std::string trigger = args.str("trigger", "clock");
-  if (trigger != "clock" && trigger != "state") args.fail("--trigger must be clock or state");
+  peic::cli::App app("peic_controller", kUsage, kFooter);
+  std::string config, gp_model, trigger = "clock", rt_policy = "preferred", url = peic::lcm::kDefaultUrl;
+  std::string state_ch = "PEIC_STATE", cmd_ch = "PEIC_COMMAND", status_ch = "PEIC_STATUS";
+  std::string log_csv, results, repo_arg, ready_file;
+  double bem_budget_ms = 0, phase_lock_us = 300.0, stale_periods = 2, stale_ms = 0, grace_s = 0.25;
+  double wait_first_s = 10.0, vel_limit = 100.0, progress_s = 0.0;
+  int priority = 80, cpu = -1;
+  long status_every = 4;
+  std::int32_t sender_id = 2, plant_id = 1;
+  app.add_option("--config", config, "experiment config (robot, law, model, GP file, gains, trajectory, rate)")
+      ->required()
+      ->option_text("FILE");
+  app.add_option("--gp-model", gp_model, "GP model file for a GP-based controller (default: the config's)")
+      ->option_text("FILE");
+  CLI::Option* bem_opt =
+      app.add_option("--bem-time-budget-ms", bem_budget_ms,
+                     "wall-clock budget of one BEM solve (0: none; default: the config's, none with --trigger state)")
+          ->option_text("MS");
+  app.add_option("--trigger", trigger,
+                 "clock: fixed rate on absolute deadlines (default); state: one step per new state (lockstep)")
+      ->option_text("clock|state")
+      ->check(peic::cli::one_of({"clock", "state"}));
+  app.add_option("--realtime", rt_policy, "ignore | preferred (default: try, warn once) | required (exit 1 without it)")
+      ->option_text("POLICY")
+      ->check(peic::cli::one_of({"ignore", "preferred", "required"}));
+  app.add_option("--priority", priority, "SCHED_FIFO priority (default 80)")->option_text("N");
+  app.add_option("--cpu", cpu, "pin the loop to CPU N")->option_text("N");
+  app.add_option("--phase-lock-us", phase_lock_us,
+                 "clock trigger: wake US after the plant's state arrives (0: free-running; default 300)")
+      ->option_text("US");
+  app.add_option("--stale-periods", stale_periods, "a state older than K periods -> safe command (default 2)")
+      ->option_text("K");
+  CLI::Option* stale_ms_opt =
+      app.add_option("--stale-ms", stale_ms, "the same in milliseconds (overrides; default for --trigger state: 200)")
+          ->option_text("MS");
+  app.add_option("--grace-s", grace_s, "a safety reaction lasting longer than S -> exit 3 (default 0.25)")
+      ->option_text("S");
+  app.add_option("--wait-first-s", wait_first_s, "exit 3 when no state came within S at start (default 10)")
+      ->option_text("S");
+  app.add_option("--velocity-limit", vel_limit, "|qd| beyond V rad/s is an out-of-range reading (default 100)")
+      ->option_text("V");
+  app.add_option("--lcm-url", url, std::string("(default ") + peic::lcm::kDefaultUrl + ")")->option_text("URL");
+  app.add_option("--state-channel", state_ch, "(default PEIC_STATE)")->option_text("NAME");
+  app.add_option("--command-channel", cmd_ch, "(default PEIC_COMMAND)")->option_text("NAME");
+  app.add_option("--status-channel", status_ch, "telemetry (default PEIC_STATUS)")->option_text("NAME");
+  app.add_option("--status-every", status_every, "publish every K-th step (default 4)")->option_text("K");
+  app.add_option("--sender-id", sender_id, "this controller's id (default 2)")->option_text("N");
+  app.add_option("--plant-id", plant_id, "accept states only from N (default 1)")->option_text("N");
+  app.add_option("--log-csv", log_csv, "one row per step (written by the logger thread)")->option_text("FILE");
+  app.add_option("--results", results, "JSON summary: latencies, deadline misses, safety reactions, exit reason")
+      ->option_text("FILE");
+  app.add_option("--progress-s", progress_s,
+                 "every S seconds a progress line on stderr (cycles, misses, safe stops, max |q_u|)")
+      ->option_text("S")
+      ->check(peic::cli::non_negative());
+  app.add_option("--repo", repo_arg, "where the config's relative paths start (default: the source tree)")
+      ->option_text("DIR");
+  app.add_option("--ready-file", ready_file,
+                 "once subscribed and about to enter the loop, write FILE (FILE.tmp renamed):\n"
+                 "{\"program\": \"peic_controller\", \"pid\": PID}")
+      ->option_text("FILE");
+  app.parse_or_exit(argc, argv);
   const bool clock_trigger = trigger == "clock";
-  const std::string repo = peic::cli::data_root(args);
+  const std::string repo = peic::cli::data_root(repo_arg);
 
   peic::rt::RealtimeOptions rt_opt;
-  try {
-    rt_opt.policy = peic::rt::parse_realtime_policy(args.str("realtime", "preferred"));
-  } catch (const std::exception& e) {
-    args.fail(e.what());
-  }
-  rt_opt.fifo_priority = static_cast<int>(args.integer("priority", 80));
-  rt_opt.cpu = static_cast<int>(args.integer("cpu", -1));
+  rt_opt.policy = peic::rt::parse_realtime_policy(rt_policy);  // checked by the parser
+  rt_opt.fifo_priority = priority;
+  rt_opt.cpu = cpu;
 
   try {
-    peic::ExperimentConfig cfg = peic::load_experiment_config(args.required("config"));
+    peic::ExperimentConfig cfg = peic::load_experiment_config(config);
     // Lockstep runs are deterministic: the plant waits, so the BEM's wall-clock
     // budget is off there unless asked for; its iteration budget still bounds it.
-    cfg.bem.time_budget_s = args.num("bem-time-budget-ms", clock_trigger ? cfg.bem.time_budget_s * 1e3 : 0.0) * 1e-3;
-    if (args.has("gp-model")) cfg.gp_model = peic::cli::absolute(args.str("gp-model"));
+    if (bem_opt->count()) cfg.bem.time_budget_s = bem_budget_ms * 1e-3;
+    else if (!clock_trigger) cfg.bem.time_budget_s = 0.0;
+    if (!gp_model.empty()) cfg.gp_model = peic::cli::absolute(gp_model);
     peic::experiment::ControllerStack stack = peic::experiment::make_controller(cfg, repo);
     peic::control::BalanceController& controller = *stack.controller;
     const int N = stack.model->dof(), n = stack.model->num_actuated(), m = N - n;
     const peic::experiment::RobotDescription rd = peic::experiment::robot_description(cfg.robot);
     const double T = 1.0 / cfg.rate_hz;
     const auto period_ns = static_cast<std::int64_t>(std::llround(T * 1e9));
-    const double stale_ms = args.num("stale-ms", clock_trigger ? args.num("stale-periods", 2) * T * 1e3 : 200.0);
+    if (stale_ms_opt->count() == 0) stale_ms = clock_trigger ? stale_periods * T * 1e3 : 200.0;
     const auto stale_ns = static_cast<std::int64_t>(stale_ms * 1e6);
-    const auto grace_ns = static_cast<std::int64_t>(args.num("grace-s", 0.25) * 1e9);
-    const auto wait_first_ns = static_cast<std::int64_t>(args.num("wait-first-s", 10.0) * 1e9);
-    const auto phase_lock_ns = static_cast<std::int64_t>(args.num("phase-lock-us", 300.0) * 1e3);
-    const double vel_limit = args.num("velocity-limit", 100.0);
-    const int status_every = std::max(1L, args.integer("status-every", 4));
-    const std::string cmd_ch = args.str("command-channel", "PEIC_COMMAND");
-    const std::string status_ch = args.str("status-channel", "PEIC_STATUS");
-    const std::string state_ch = args.str("state-channel", "PEIC_STATE");
+    const auto grace_ns = static_cast<std::int64_t>(grace_s * 1e9);
+    const auto wait_first_ns = static_cast<std::int64_t>(wait_first_s * 1e9);
+    const auto phase_lock_ns = static_cast<std::int64_t>(phase_lock_us * 1e3);
+    status_every = std::max(1L, status_every);
 
-    peic::lcm::Node node(args.str("lcm-url", peic::lcm::kDefaultUrl));
-    peic::lcm::StateListener states(node, state_ch, N, static_cast<std::int32_t>(args.integer("plant-id", 1)));
+    peic::lcm::Node node(url);
+    peic::lcm::StateListener states(node, state_ch, N, plant_id);
     node.start();
 
     std::FILE* csv = nullptr;
     std::string csv_path, csv_tmp;
-    if (args.has("log-csv")) {
-      csv_path = args.str("log-csv");
+    if (!log_csv.empty()) {
+      csv_path = log_csv;
       csv_tmp = csv_path + ".tmp";
       csv = std::fopen(csv_tmp.c_str(), "w");
       if (!csv) throw peic::FileError(csv_path, "cannot open for writing");
@@ -152,14 +193,13 @@ int main(int argc, char** argv) {
       std::fprintf(csv, ",saturated,bem_ok,safety,step_us,wake_us,age_us\n");
     }
 
-    const std::int64_t progress_ns = static_cast<std::int64_t>(args.num("progress-s", 0.0) * 1e9);
-    if (progress_ns < 0) args.fail("--progress-s must be >= 0");
+    const std::int64_t progress_ns = static_cast<std::int64_t>(progress_s * 1e9);
     // Logger thread: CSV rows and telemetry messages, off the real-time path.
     auto ring = std::make_unique<peic::rt::SpscRing<CycleRecord, 8192>>();
     std::atomic<bool> logger_run{true};
     std::thread logger([&] {
       peic::lcmt_controller_status st{};
-      st.sender_id = static_cast<std::int32_t>(args.integer("sender-id", 2));
+      st.sender_id = sender_id;
       CycleRecord r;
       long count = 0;
       std::int64_t next_progress = peic::rt::monotonic_ns() + progress_ns;
@@ -221,7 +261,7 @@ int main(int argc, char** argv) {
 
     // Preallocated command message: the loop only writes numbers into it.
     peic::lcmt_robot_command cmd_msg{};
-    cmd_msg.sender_id = static_cast<std::int32_t>(args.integer("sender-id", 2));
+    cmd_msg.sender_id = sender_id;
     cmd_msg.num_inputs = static_cast<int8_t>(n);
     cmd_msg.input.assign(n, 0.0);
     std::vector<std::uint8_t> cmd_buf(static_cast<std::size_t>(cmd_msg.getEncodedSize()) + 64);
@@ -247,6 +287,17 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "peic_controller: %s, law %s, model %s, %.0f Hz, trigger %s\n", cfg.name.c_str(),
                  peic::to_string(cfg.law), stack.model->name().c_str(), cfg.rate_hz, trigger.c_str());
+    if (!ready_file.empty()) {
+      try {
+        peic::cli::write_ready_file(ready_file, "peic_controller");
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "peic_controller: error: %s\n", e.what());
+        logger_run = false;
+        logger.join();
+        node.stop();
+        return 1;
+      }
+    }
 
     // ---- the real-time loop ----
     peic::rt::LatencyHistogram step_hist, wake_hist, age_hist;
@@ -264,6 +315,16 @@ int main(int argc, char** argv) {
     std::int64_t safety_since = 0;
     const std::int64_t start_ns = peic::rt::monotonic_ns();
     std::string exit_reason = "stopped by signal";
+    // The first safety events, for the results (fixed size: the loop does not allocate).
+    struct SafetyEvent {
+      double t_s, reaction_ms, wake_late_ms;
+      int reason;
+      std::int64_t cycles;
+    };
+    constexpr int kEventsKept = 16;
+    SafetyEvent events[kEventsKept] = {};
+    int end_states = 0;  // consecutive states flagged STATUS_END_OF_RUN
+    peic::lcm::StateSample end_state;  // the newest of them
     constexpr int kPhaseSamples = 40;
     int phase_samples = 0;
     std::int64_t phase_ref_ns = 0, phase_min_ns = 0;
@@ -290,6 +351,19 @@ int main(int argc, char** argv) {
       }
       if (g_stop) break;
       ++cycles;
+      if (fresh && s.valid && (s.status & peic::lcmt_robot_state::STATUS_END_OF_RUN)) {
+        // The plant's end of run (its last state again): no reading to act on. The end when a
+        // second one follows or the plant stays silent after it (below), so that one corrupted
+        // status bit does not end a run.
+        fresh = false;
+        end_state = s;
+        if (++end_states >= 2) {
+          exit_reason = kEndOfRun;
+          break;
+        }
+      } else if (fresh) {
+        end_states = 0;
+      }
       if (fresh) {
         // Phase lock: the plant and this loop run at the same rate on the same
         // clock. Anchor our grid just after the plant's publications: on the
@@ -337,6 +411,10 @@ int main(int argc, char** argv) {
         for (int i = 0; i < N; ++i)
           if (std::abs(last.velocity[i]) > vel_limit) reason |= kOutOfRange;
       }
+      if ((reason & kStale) && end_states > 0) {  // silent after its end of run: not a dead plant
+        exit_reason = kEndOfRun;
+        break;
+      }
       CycleRecord rec;
       if (reason != kNone) {
         if (safety == kNone) {
@@ -347,6 +425,15 @@ int main(int argc, char** argv) {
         safety_seen |= reason;
         ++safe_cycles;
         publish_command(last, peic::lcmt_robot_command::MODE_SAFE_STOP, nullptr);
+        if (safe_events <= kEventsKept) {
+          SafetyEvent& e = events[safe_events - 1];
+          if (e.cycles++ == 0) {  // the event's first cycle: its reaction, on this process's clock
+            e.t_s = last.utime * 1e-6;
+            e.reason = reason;
+            e.reaction_ms = (peic::rt::monotonic_ns() - last.receive_ns) * 1e-6;
+            e.wake_late_ms = clock_trigger ? (wake_ns - clock.planned_wake_ns()) * 1e-6 : 0.0;
+          }
+        }
         if (wake_ns - safety_since > grace_ns) {
           exit_reason = std::string("safety: ") + reason_text(reason) + " for longer than the grace period";
           exit_code = 3;
@@ -407,8 +494,11 @@ int main(int argc, char** argv) {
       ring->push(rec);
     }
     // leave the robot safe: zero input, repeated so a lost datagram does not matter
-    if (have_state)
-      for (int i = 0; i < 3; ++i) publish_command(last, peic::lcmt_robot_command::MODE_SHUTDOWN, nullptr);
+    // (answering the plant's end-of-run state when that ended the run)
+    const bool ended = exit_reason == kEndOfRun;
+    if (have_state || ended)
+      for (int i = 0; i < 3; ++i)
+        publish_command(ended ? end_state : last, peic::lcmt_robot_command::MODE_SHUTDOWN, nullptr);
 
     logger_run = false;
     logger.join();
@@ -418,53 +508,63 @@ int main(int argc, char** argv) {
       if (!ok) std::fprintf(stderr, "peic_controller: could not write %s\n", csv_path.c_str());
     }
     const peic::control::ControllerData& d = controller.data();
-    if (args.has("results")) {
-      const std::string path = args.str("results"), tmp = path + ".tmp";
-      std::FILE* f = std::fopen(tmp.c_str(), "w");
-      if (!f) throw peic::FileError(path, "cannot open for writing");
-      std::fprintf(f, "{\n  \"config\": \"%s\",\n  \"trigger\": \"%s\",\n  \"rate_hz\": %.6g,\n", cfg.name.c_str(),
-                   trigger.c_str(), cfg.rate_hz);
-      std::fprintf(f, "  \"robot\": \"%s\",\n  \"law\": \"%s\",\n  \"model\": \"%s\",\n  \"nominal\": \"%s\",\n",
-                   cfg.robot.c_str(), peic::to_string(cfg.law), peic::to_string(cfg.model), cfg.nominal.c_str());
-      std::fprintf(f, "  \"n\": %d,\n  \"m\": %d,\n  \"balance_loss_limit\": %.6g,\n", n, m, cfg.balance_loss_limit);
-      {
-        const auto& g = cfg.gains;
-        std::fprintf(f, "  \"gains\": {");
-        const std::pair<const char*, const std::vector<peic::control::ScheduledGain>*> all[] = {
-            {"kp1", &g.kp1}, {"kd1", &g.kd1}, {"kp2", &g.kp2}, {"kd2", &g.kd2}};
-        for (int j = 0; j < 4; ++j) {
-          std::fprintf(f, "%s\"%s\": [", j ? ", " : "", all[j].first);
-          for (std::size_t i = 0; i < all[j].second->size(); ++i) {
-            const auto& k = (*all[j].second)[i];
-            std::fprintf(f, "%s{\"k0\": %.6g, \"k1\": %.6g, \"min\": %.6g, \"max\": %.6g}", i ? ", " : "", k.k0, k.k1,
-                         k.min, k.max);
-          }
-          std::fprintf(f, "]");
-        }
-        std::fprintf(f, "},\n");
+    if (!results.empty()) {
+      using peic::cli::Json;
+      Json j;
+      j["config"] = cfg.name;
+      j["trigger"] = trigger;
+      j["rate_hz"] = cfg.rate_hz;
+      j["robot"] = cfg.robot;
+      j["law"] = peic::to_string(cfg.law);
+      j["model"] = peic::to_string(cfg.model);
+      j["nominal"] = cfg.nominal;
+      j["n"] = n;
+      j["m"] = m;
+      j["balance_loss_limit"] = cfg.balance_loss_limit;
+      Json gains;
+      const auto& g = cfg.gains;
+      const std::pair<const char*, const std::vector<peic::control::ScheduledGain>*> all[] = {
+          {"kp1", &g.kp1}, {"kd1", &g.kd1}, {"kp2", &g.kp2}, {"kd2", &g.kd2}};
+      for (const auto& [name, list] : all) {
+        Json a = Json::array();
+        for (const auto& k : *list) a.push_back({{"k0", k.k0}, {"k1", k.k1}, {"min", k.min}, {"max", k.max}});
+        gains[name] = a;
       }
-      std::fprintf(f, "  \"realtime\": {\"fifo\": %s, \"memory_locked\": %s},\n", rts.fifo ? "true" : "false",
-                   rts.memory_locked ? "true" : "false");
-      std::fprintf(f, "  \"cycles\": %lld,\n  \"steps\": %lld,\n  \"deadline_misses\": %lld,\n  \"no_new_state\": %lld,\n",
-                   static_cast<long long>(cycles), static_cast<long long>(steps), static_cast<long long>(misses),
-                   static_cast<long long>(no_new_state));
-      std::fprintf(f, "  \"safe_stops\": %lld,\n  \"safe_cycles\": %lld,\n  \"safety_seen\": %d,\n",
-                   static_cast<long long>(safe_events), static_cast<long long>(safe_cycles), safety_seen);
-      std::fprintf(f, "  \"bem_failures\": %ld,\n  \"bem_timeouts\": %ld,\n  \"saturations\": %ld,\n", d.bem_failures,
-                   d.bem_timeouts, d.saturations);
+      j["gains"] = gains;
+      j["realtime"] = {{"fifo", rts.fifo}, {"memory_locked", rts.memory_locked}};
+      j["cycles"] = cycles;
+      j["steps"] = steps;
+      j["deadline_misses"] = misses;
+      j["no_new_state"] = no_new_state;
+      j["safe_stops"] = safe_events;
+      j["safe_cycles"] = safe_cycles;
+      j["safety_seen"] = safety_seen;
+      j["grace_s"] = grace_s;
+      j["stale_ms"] = stale_ns * 1e-6;
+      // Each of the first events: plant time of the last state, the primary reason, the
+      // time from that state's arrival to the first zero command, and how late this loop
+      // woke for it (the host's share of that time).
+      Json ev = Json::array();
+      for (int i = 0; i < std::min<std::int64_t>(safe_events, kEventsKept); ++i) {
+        const SafetyEvent& e = events[i];
+        ev.push_back({{"t_s", e.t_s}, {"reason", reason_name(e.reason)}, {"reaction_ms", e.reaction_ms},
+                      {"wake_late_ms", e.wake_late_ms}, {"cycles", e.cycles}});
+      }
+      j["safety_events"] = ev;
+      j["bem_failures"] = d.bem_failures;
+      j["bem_timeouts"] = d.bem_timeouts;
+      j["saturations"] = d.saturations;
       const auto& c = states.counters();
-      std::fprintf(f, "  \"states\": {\"accepted\": %llu, \"malformed\": %llu, \"non_finite\": %llu, \"other_sender\": %llu, \"out_of_order\": %llu, \"resyncs\": %llu},\n",
-                   static_cast<unsigned long long>(c.accepted.load()), static_cast<unsigned long long>(c.malformed.load()),
-                   static_cast<unsigned long long>(c.non_finite.load()), static_cast<unsigned long long>(c.other_sender.load()),
-                   static_cast<unsigned long long>(c.out_of_order.load()),
-                   static_cast<unsigned long long>(c.resyncs.load()));
-      std::fprintf(f, "  \"telemetry_dropped\": %llu,\n", static_cast<unsigned long long>(ring->dropped()));
-      peic::cli::json_percentiles(f, "step_us", step_hist, true);
-      peic::cli::json_percentiles(f, "wake_latency_us", wake_hist, true);
-      peic::cli::json_percentiles(f, "state_age_us", age_hist, true);
-      std::fprintf(f, "  \"exit_code\": %d,\n  \"exit_reason\": \"%s\"\n}\n", exit_code, exit_reason.c_str());
-      const bool ok = std::fclose(f) == 0 && std::rename(tmp.c_str(), path.c_str()) == 0;
-      if (!ok) throw peic::FileError(path, "could not write");
+      j["states"] = {{"accepted", c.accepted.load()},         {"malformed", c.malformed.load()},
+                     {"non_finite", c.non_finite.load()},     {"other_sender", c.other_sender.load()},
+                     {"out_of_order", c.out_of_order.load()}, {"resyncs", c.resyncs.load()}};
+      j["telemetry_dropped"] = ring->dropped();
+      j["step_us"] = peic::cli::percentiles(step_hist);
+      j["wake_latency_us"] = peic::cli::percentiles(wake_hist);
+      j["state_age_us"] = peic::cli::percentiles(age_hist);
+      j["exit_code"] = exit_code;
+      j["exit_reason"] = exit_reason;
+      peic::cli::write_json_file(results, j);
     }
     std::fprintf(stderr,
                  "peic_controller: %s; %lld cycles, %lld steps, %lld deadline misses, %lld safety reactions; "

@@ -6,11 +6,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
-#include <map>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "peic/core/error.hpp"
 #include "peic/gp/csv.hpp"
 #include "peic/gp/export_header.hpp"
@@ -34,112 +34,64 @@ Usage:
   peic_gp predict --model model.gpm --data query.csv --out pred.csv
   peic_gp info --model model.gpm
   peic_gp export-header --model model.gpm --out model.hpp [--namespace NAME]
-  peic_gp --help | <command> --help
+  peic_gp --help | <command> --help)";
 
-train     fits one independent GP per target column t (squared-exponential ARD kernel,
-          zero prior mean, hyperparameters in raw input units), hyperparameters by
-          maximizing the log marginal likelihood (L-BFGS, --restarts starts), or taken
-          from hyper.json with --no-optimize. --sparse sod keeps M greedily selected
-          points, --sparse vfe uses M inducing points chosen from the data and all rows
-          (Titsias 2009). Defaults: --sparse none --basis 256 --restarts 3 --normalize none.
-          --normalize optimizes in standardized units (targets: prior mean = mean(t));
-          what is saved and reported is in raw units.
-predict   writes, for each output t, columns t_mean and t_var (latent variance, without
-          the noise variance), one row per query row, in order. The query CSV must have
-          the model's input columns (others are ignored).
-info      prints JSON: outputs (name, lengthscales, signal_var, noise_var,
-          log_marginal_likelihood, ...), n_train, n_basis, sparse.
-export-header  writes the model as a C++ header of constexpr arrays (peic/gp/static_model.hpp).
+const char* kTrain =
+    R"(fits one independent GP per target column t (squared-exponential ARD kernel,
+zero prior mean, hyperparameters in raw input units), hyperparameters by
+maximizing the log marginal likelihood (L-BFGS, --restarts starts), or taken
+from hyper.json with --no-optimize. --sparse sod keeps M greedily selected
+points, --sparse vfe uses M inducing points chosen from the data and all rows
+(Titsias 2009). Defaults: --sparse none --basis 256 --restarts 3 --normalize none.
+--normalize optimizes in standardized units (targets: prior mean = mean(t));
+what is saved and reported is in raw units.)";
+const char* kPredict =
+    R"(writes, for each output t, columns t_mean and t_var (latent variance, without
+the noise variance), one row per query row, in order. The query CSV must have
+the model's input columns (others are ignored).)";
+const char* kInfo =
+    R"(prints JSON: outputs (name, lengthscales, signal_var, noise_var,
+log_marginal_likelihood, ...), n_train, n_basis, sparse.)";
+const char* kExport = "writes the model as a C++ header of constexpr arrays (peic/gp/static_model.hpp).";
 
-hyper.json: {"outputs": [{"name": "t1", "lengthscales": [..], "signal_var": s, "noise_var": n}, ...]}
+const char* kFooter =
+    R"(hyper.json: {"outputs": [{"name": "t1", "lengthscales": [..], "signal_var": s, "noise_var": n}, ...]}
 CSV: a header row of column names, then comma-separated numbers. Output files are written
 atomically: on any error no output file is written. Exit status 0 on success, 1 on error,
-2 on a usage error.
-)";
+2 on a usage error.)";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
 struct Args {
-  std::map<std::string, std::string> opts;
-  std::set<std::string> flags;
-  bool has(const std::string& k) const { return opts.count(k) || flags.count(k); }
-  std::string get(const std::string& k, const std::string& def = "") const {
-    const auto it = opts.find(k);
-    return it == opts.end() ? def : it->second;
-  }
-  std::string need(const std::string& k) const {
-    const auto it = opts.find(k);
-    if (it == opts.end()) throw UsageError("missing --" + k);
-    return it->second;
-  }
+  std::string data, x, y, out, sparse = "none", hyper, normalize = "none", model, ns = "peic_gp_model";
+  long basis = 256, restarts = 3, seed = 1, max_iter = 300, hyperopt_subset = 512;
+  bool no_optimize = false, verbose = false;
 };
 
-Args parse(int argc, char** argv, const std::set<std::string>& valued, const std::set<std::string>& flags) {
-  Args a;
-  for (int i = 2; i < argc; ++i) {
-    std::string s = argv[i];
-    if (s.rfind("--", 0) != 0) throw UsageError("unexpected argument '" + s + "'");
-    s = s.substr(2);
-    std::string val;
-    bool inline_val = false;
-    if (const auto eq = s.find('='); eq != std::string::npos) {
-      val = s.substr(eq + 1);
-      s = s.substr(0, eq);
-      inline_val = true;
-    }
-    if (flags.count(s)) {
-      if (inline_val) throw UsageError("--" + s + " takes no value");
-      a.flags.insert(s);
-    } else if (valued.count(s)) {
-      if (!inline_val) {
-        if (i + 1 >= argc) throw UsageError("--" + s + " needs a value");
-        val = argv[++i];
-      }
-      if (a.opts.count(s)) throw UsageError("--" + s + " given twice");
-      a.opts[s] = val;
-    } else {
-      throw UsageError("unknown option --" + s);
-    }
-  }
-  return a;
-}
-
-long parse_int(const std::string& s, const std::string& what, long lo, long hi) {
-  char* end = nullptr;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || v < lo || v > hi)
-    throw UsageError(what + " must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got '" +
-                     s + "'");
-  return v;
-}
-
 int cmd_train(const Args& a) {
-  const std::string data = a.need("data"), out = a.need("out");
-  const std::vector<std::string> xs = split_list(a.need("x")), ys = split_list(a.need("y"));
+  const std::string& data = a.data;
+  const std::string& out = a.out;
+  const std::vector<std::string> xs = split_list(a.x), ys = split_list(a.y);
   std::set<std::string> seen;
   for (const auto& n : xs) if (!seen.insert(n).second) throw UsageError("column '" + n + "' given twice");
   for (const auto& n : ys) if (!seen.insert(n).second) throw UsageError("column '" + n + "' given twice (or as both input and target)");
   FitOptions opt;
-  opt.sparse = sparse_method_from_string(a.get("sparse", "none"));
-  opt.num_basis = static_cast<int>(parse_int(a.get("basis", "256"), "--basis", 1, 100000));
-  opt.restarts = static_cast<int>(parse_int(a.get("restarts", "3"), "--restarts", 1, 1000));
-  opt.seed = static_cast<std::uint64_t>(parse_int(a.get("seed", "1"), "--seed", 0, 1L << 62));
-  opt.max_iterations = static_cast<int>(parse_int(a.get("max-iter", "300"), "--max-iter", 1, 100000));
-  opt.hyperopt_subset = static_cast<int>(parse_int(a.get("hyperopt-subset", "512"), "--hyperopt-subset", 2, 100000));
-  const std::string norm = a.get("normalize", "none");
-  if (norm != "none" && norm != "inputs" && norm != "targets" && norm != "both")
-    throw UsageError("--normalize must be none, inputs, targets or both");
-  opt.normalize_inputs = norm == "inputs" || norm == "both";
-  opt.normalize_targets = norm == "targets" || norm == "both";
-  opt.optimize = !a.flags.count("no-optimize");
-  if (!opt.optimize && !a.has("hyper")) throw UsageError("--no-optimize needs --hyper hyper.json");
+  opt.sparse = sparse_method_from_string(a.sparse);
+  opt.num_basis = static_cast<int>(a.basis);
+  opt.restarts = static_cast<int>(a.restarts);
+  opt.seed = static_cast<std::uint64_t>(a.seed);
+  opt.max_iterations = static_cast<int>(a.max_iter);
+  opt.hyperopt_subset = static_cast<int>(a.hyperopt_subset);
+  opt.normalize_inputs = a.normalize == "inputs" || a.normalize == "both";
+  opt.normalize_targets = a.normalize == "targets" || a.normalize == "both";
+  opt.optimize = !a.no_optimize;  // --no-optimize needs --hyper (parser)
   opt.input_names = xs;
   opt.output_names = ys;
-  if (a.flags.count("verbose")) opt.log = [](const std::string& s) { std::cerr << "peic_gp: " << s << "\n"; };
-  if (a.has("hyper")) {
-    const std::string hp = a.need("hyper");
+  if (a.verbose) opt.log = [](const std::string& s) { std::cerr << "peic_gp: " << s << "\n"; };
+  if (!a.hyper.empty()) {
+    const std::string& hp = a.hyper;
     const std::vector<NamedHyper> hs = read_hyper_json(hp);
     for (const auto& y : ys) {
       const NamedHyper* found = nullptr;
@@ -166,8 +118,9 @@ int cmd_train(const Args& a) {
 }
 
 int cmd_predict(const Args& a) {
-  const GpModel model = load_model(a.need("model"));
-  const std::string data = a.need("data"), out = a.need("out");
+  const GpModel model = load_model(a.model);
+  const std::string& data = a.data;
+  const std::string& out = a.out;
   const Eigen::MatrixXd X = read_csv_columns(data, model.input_names());
   GpWorkspace ws(model);
   const int ny = model.num_outputs();
@@ -191,50 +144,75 @@ int cmd_predict(const Args& a) {
 }
 
 int cmd_info(const Args& a) {
-  const GpModel model = load_model(a.need("model"));
+  const GpModel model = load_model(a.model);
   std::cout << model_info_json(model);
   return 0;
 }
 
 int cmd_export(const Args& a) {
-  const GpModel model = load_model(a.need("model"));
-  export_header(model, a.need("out"), a.get("namespace", "peic_gp_model"));
+  const GpModel model = load_model(a.model);
+  export_header(model, a.out, a.ns);
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::cerr << "peic_gp: missing command (train, predict, info, export-header); see peic_gp --help\n";
-    return 2;
-  }
-  const std::string cmd = argv[1];
-  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
-    std::cout << kUsage;
+  peic::cli::App app("peic_gp", kUsage, kFooter);
+  app.require_subcommand(1);
+  Args a;
+  using peic::cli::in_range;
+  CLI::App* train = app.add_subcommand("train", kTrain);
+  train->add_option("--data", a.data, "training CSV")->required()->option_text("train.csv");
+  train->add_option("--x", a.x, "input columns")->required()->option_text("c1,c2,...");
+  train->add_option("--y", a.y, "target columns")->required()->option_text("t1,t2,...");
+  train->add_option("--out", a.out, "model file to write")->required()->option_text("model.gpm");
+  train->add_option("--sparse", a.sparse, "none (default), sod or vfe")
+      ->option_text("none|sod|vfe")
+      ->check(peic::cli::one_of({"none", "sod", "vfe"}));
+  train->add_option("--basis", a.basis, "basis points M of a sparse GP (default 256)")
+      ->option_text("M")
+      ->check(in_range(1, 100000));
+  train->add_option("--restarts", a.restarts, "optimizer starts (default 3)")->option_text("R")->check(in_range(1, 1000));
+  CLI::Option* hyper = train->add_option("--hyper", a.hyper, "initial (or, with --no-optimize, fixed) hyperparameters")
+                           ->option_text("hyper.json");
+  train->add_flag("--no-optimize", a.no_optimize, "take the hyperparameters of --hyper as they are")->needs(hyper);
+  train->add_option("--normalize", a.normalize, "none (default), inputs, targets or both")
+      ->option_text("MODE")
+      ->check(peic::cli::one_of({"none", "inputs", "targets", "both"}));
+  train->add_option("--seed", a.seed, "random seed (default 1)")->option_text("S")->check(in_range(0, 4611686018427387904.0));
+  train->add_option("--max-iter", a.max_iter, "optimizer iterations (default 300)")
+      ->option_text("K")
+      ->check(in_range(1, 100000));
+  train->add_option("--hyperopt-subset", a.hyperopt_subset, "rows the hyperparameters are fitted on (default 512)")
+      ->option_text("N")
+      ->check(in_range(2, 100000));
+  train->add_flag("--verbose", a.verbose, "progress on stderr, the model's info at the end");
+  CLI::App* predict = app.add_subcommand("predict", kPredict);
+  predict->add_option("--model", a.model, "model file")->required()->option_text("model.gpm");
+  predict->add_option("--data", a.data, "query CSV")->required()->option_text("query.csv");
+  predict->add_option("--out", a.out, "predictions CSV to write")->required()->option_text("pred.csv");
+  CLI::App* info = app.add_subcommand("info", kInfo);
+  info->add_option("--model", a.model, "model file")->required()->option_text("model.gpm");
+  CLI::App* exp = app.add_subcommand("export-header", kExport);
+  exp->add_option("--model", a.model, "model file")->required()->option_text("model.gpm");
+  exp->add_option("--out", a.out, "header to write")->required()->option_text("model.hpp");
+  exp->add_option("--namespace", a.ns, "namespace of the arrays (default peic_gp_model)")->option_text("NAME");
+  CLI::App* help = app.add_subcommand("help", "this text")->group("");
+  app.parse_or_exit(argc, argv);
+  if (help->parsed()) {  // `peic_gp help`: the top level's help, not the subcommand's
+    std::cout << app.get_formatter()->make_help(&app, app.get_name(), CLI::AppFormatMode::Normal);
     return 0;
   }
-  for (int i = 2; i < argc; ++i)
-    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-      std::cout << kUsage;
-      return 0;
-    }
   try {
-    if (cmd == "train")
-      return cmd_train(parse(argc, argv,
-                             {"data", "x", "y", "out", "sparse", "basis", "restarts", "hyper", "normalize", "seed",
-                              "max-iter", "hyperopt-subset"},
-                             {"no-optimize", "verbose"}));
-    if (cmd == "predict") return cmd_predict(parse(argc, argv, {"model", "data", "out"}, {}));
-    if (cmd == "info") return cmd_info(parse(argc, argv, {"model"}, {}));
-    if (cmd == "export-header") return cmd_export(parse(argc, argv, {"model", "out", "namespace"}, {}));
-    std::cerr << "peic_gp: unknown command '" << cmd << "' (train, predict, info, export-header); see peic_gp --help\n";
-    return 2;
+    if (train->parsed()) return cmd_train(a);
+    if (predict->parsed()) return cmd_predict(a);
+    if (info->parsed()) return cmd_info(a);
+    return cmd_export(a);
   } catch (const UsageError& e) {
-    std::cerr << "peic_gp " << cmd << ": " << e.what() << " (see peic_gp --help)\n";
-    return 2;
+    app.fail(e.what());
   } catch (const std::exception& e) {
-    std::cerr << "peic_gp " << cmd << ": error: " << e.what() << "\n";
+    std::cerr << "peic_gp " << app.get_subcommands().front()->get_name() << ": error: " << e.what() << "\n";
     return 1;
   }
 }

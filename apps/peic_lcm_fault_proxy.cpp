@@ -16,25 +16,16 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/summary_json.hpp"
 #include "peic/rt/periodic_clock.hpp"
 
 namespace {
 const char* kUsage =
     "usage: peic_lcm_fault_proxy --plant-url URL --controller-url URL [options]\n"
     "Forwards STATE from the plant's URL to the controller's and COMMAND back,\n"
-    "applying to each message, independently and with the given probabilities:\n"
-    "  --drop P          drop it\n"
-    "  --duplicate P     send it twice\n"
-    "  --reorder P       hold it back and send it after the next one (or after 50 ms)\n"
-    "  --flip P          flip 1 to 4 random bits anywhere in it\n"
-    "  --delay-ms MS     delay it by MS (default 0) ...\n"
-    "  --delay-p P       ... with this probability (default 1 when --delay-ms is given)\n"
-    "  --direction D     both | state | command: where the faults apply (default both)\n"
-    "  --state-channel NAME    (default PEIC_STATE)\n"
-    "  --command-channel NAME  (default PEIC_COMMAND)\n"
-    "  --seed N          random seed (default 1)\n"
-    "  --summary FILE    JSON with the counts per direction, written at exit\n"
-    "Runs until SIGINT/SIGTERM. Exit status: 0 done, 1 LCM or file error, 2 usage.\n";
+    "applying to each message, independently and with the given probabilities,\n"
+    "the faults below. Runs until SIGINT/SIGTERM.";
+const char* kFooter = "Exit status: 0 done, 1 LCM or file error, 2 usage.";
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -42,6 +33,8 @@ void on_signal(int) { g_stop = 1; }
 struct Faults {
   double drop = 0, duplicate = 0, reorder = 0, flip = 0, delay_p = 0;
   std::int64_t delay_ns = 0;
+  std::int64_t after_ns = 0;   // faults apply from this long after the link's first message ...
+  std::int64_t until_ns = -1;  // ... until this long after it (-1: to the end)
 };
 
 struct Counts {
@@ -70,6 +63,13 @@ class Link {
     ++c_.received;
     const auto* p = static_cast<const std::uint8_t*>(data);
     std::vector<std::uint8_t> bytes(p, p + size);
+    const std::int64_t now = peic::rt::monotonic_ns();
+    if (first_ns_ < 0) first_ns_ = now;
+    const std::int64_t since = now - first_ns_;
+    if (since < f_.after_ns || (f_.until_ns >= 0 && since >= f_.until_ns)) {  // outside the faults' window: as it came
+      queue_.push_back({now, std::move(bytes)});
+      return;
+    }
     if (chance(f_.drop)) {
       ++c_.dropped;
       return;
@@ -79,7 +79,7 @@ class Link {
       const int bits = 1 + static_cast<int>(rng_() % 4);
       for (int i = 0; i < bits; ++i) bytes[rng_() % bytes.size()] ^= static_cast<std::uint8_t>(1u << (rng_() % 8));
     }
-    std::int64_t release = peic::rt::monotonic_ns();
+    std::int64_t release = now;
     if (f_.delay_ns > 0 && chance(f_.delay_p)) {
       ++c_.delayed;
       release += f_.delay_ns;
@@ -134,39 +134,69 @@ class Link {
   std::deque<Pending> queue_;  // release times are nondecreasing except for delayed ones: scanned
   bool held_ = false;
   Pending held_msg_;
+  std::int64_t first_ns_ = -1;
 };
 
-void write_counts(std::FILE* f, const char* name, const Link& l, bool last) {
+peic::cli::Json counts_json(const Link& l) {
   const Counts& c = l.counts();
-  std::fprintf(f,
-               "  \"%s\": {\"channel\": \"%s\", \"received\": %ld, \"forwarded\": %ld, \"dropped\": %ld, "
-               "\"duplicated\": %ld, \"reordered\": %ld, \"flipped\": %ld, \"delayed\": %ld}%s\n",
-               name, l.channel().c_str(), c.received, c.forwarded, c.dropped, c.duplicated, c.reordered, c.flipped,
-               c.delayed, last ? "" : ",");
+  return {{"channel", l.channel()}, {"received", c.received}, {"forwarded", c.forwarded}, {"dropped", c.dropped},
+          {"duplicated", c.duplicated}, {"reordered", c.reordered}, {"flipped", c.flipped}, {"delayed", c.delayed}};
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  peic::cli::Args args(argc, argv, kUsage);
-  args.allow({"plant-url", "controller-url", "drop", "duplicate", "reorder", "flip", "delay-ms", "delay-p",
-              "direction", "state-channel", "command-channel", "seed", "summary"});
-  const std::string plant_url = args.required("plant-url"), ctl_url = args.required("controller-url");
-  if (plant_url == ctl_url) args.fail("--plant-url and --controller-url must differ");
+  peic::cli::App app("peic_lcm_fault_proxy", kUsage, kFooter);
+  std::string plant_url, ctl_url, direction = "both", state_ch = "PEIC_STATE", command_ch = "PEIC_COMMAND";
+  std::string summary, ready_file;
   Faults f;
-  f.drop = args.num("drop", 0.0);
-  f.duplicate = args.num("duplicate", 0.0);
-  f.reorder = args.num("reorder", 0.0);
-  f.flip = args.num("flip", 0.0);
-  const double delay_ms = args.num("delay-ms", 0.0);
+  double delay_ms = 0.0;
+  long seed = 1;
+  app.add_option("--plant-url", plant_url, "the plant's LCM URL")->required()->option_text("URL");
+  app.add_option("--controller-url", ctl_url, "the controller's LCM URL")->required()->option_text("URL");
+  const auto p01 = peic::cli::in_range(0.0, 1.0);
+  app.add_option("--drop", f.drop, "drop it")->option_text("P")->check(p01);
+  app.add_option("--duplicate", f.duplicate, "send it twice")->option_text("P")->check(p01);
+  app.add_option("--reorder", f.reorder, "hold it back and send it after the next one (or after 50 ms)")
+      ->option_text("P")
+      ->check(p01);
+  app.add_option("--flip", f.flip, "flip 1 to 4 random bits anywhere in it")->option_text("P")->check(p01);
+  app.add_option("--delay-ms", delay_ms, "delay it by MS (default 0) ...")
+      ->option_text("MS")
+      ->check(peic::cli::in_range(0.0, 10'000.0));
+  CLI::Option* delay_p = app.add_option("--delay-p", f.delay_p, "... with this probability (default 1 when --delay-ms is given)")
+                             ->option_text("P")
+                             ->check(p01);
+  double after_s = 0.0;
+  app.add_option("--after-s", after_s,
+                 "faults begin S seconds after a direction's first message (default 0: at once);\n"
+                 "a delay that begins mid-run leaves a gap the controller sees as a stale state")
+      ->option_text("S")
+      ->check(peic::cli::non_negative());
+  double until_s = -1.0;
+  app.add_option("--until-s", until_s,
+                 "faults end S seconds after a direction's first message (default: never), e.g. so that\n"
+                 "a run's end-of-run states are measured apart from the faults")
+      ->option_text("S")
+      ->check(peic::cli::non_negative());
+  app.add_option("--direction", direction, "both | state | command: where the faults apply (default both)")
+      ->option_text("D")
+      ->check(peic::cli::one_of({"both", "state", "command"}));
+  app.add_option("--state-channel", state_ch, "(default PEIC_STATE)")->option_text("NAME");
+  app.add_option("--command-channel", command_ch, "(default PEIC_COMMAND)")->option_text("NAME");
+  app.add_option("--seed", seed, "random seed (default 1)")->option_text("N");
+  app.add_option("--summary", summary, "JSON with the counts per direction, written at exit")->option_text("FILE");
+  app.add_option("--ready-file", ready_file,
+                 "once subscribed on both URLs, write FILE (FILE.tmp renamed):\n"
+                 "{\"program\": \"peic_lcm_fault_proxy\", \"pid\": PID}")
+      ->option_text("FILE");
+  app.parse_or_exit(argc, argv);
+  if (plant_url == ctl_url) app.fail("--plant-url and --controller-url must differ");
   f.delay_ns = static_cast<std::int64_t>(delay_ms * 1e6);
-  f.delay_p = args.num("delay-p", delay_ms > 0 ? 1.0 : 0.0);
-  for (double p : {f.drop, f.duplicate, f.reorder, f.flip, f.delay_p})
-    if (!(p >= 0.0 && p <= 1.0)) args.fail("probabilities must be in [0, 1]");
-  if (!(delay_ms >= 0.0 && delay_ms <= 10'000.0)) args.fail("--delay-ms must be in [0, 10000]");
-  const std::string direction = args.str("direction", "both");
-  if (direction != "both" && direction != "state" && direction != "command")
-    args.fail("--direction must be both, state or command");
+  f.after_ns = static_cast<std::int64_t>(after_s * 1e9);
+  f.until_ns = until_s < 0 ? -1 : static_cast<std::int64_t>(until_s * 1e9);
+  if (until_s >= 0 && until_s <= after_s) app.fail("--until-s must be later than --after-s");
+  if (delay_p->count() == 0) f.delay_p = delay_ms > 0 ? 1.0 : 0.0;
   const Faults none;
 
   lcm::LCM plant(plant_url), ctl(ctl_url);
@@ -174,11 +204,19 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "peic_lcm_fault_proxy: LCM could not start (scripts/lcm-loopback)\n");
     return 1;
   }
-  std::mt19937_64 rng(static_cast<std::uint64_t>(args.integer("seed", 1)));
-  Link state(plant, ctl, args.str("state-channel", "PEIC_STATE"), direction != "command" ? f : none, rng);
-  Link command(ctl, plant, args.str("command-channel", "PEIC_COMMAND"), direction != "state" ? f : none, rng);
+  std::mt19937_64 rng(static_cast<std::uint64_t>(seed));
+  Link state(plant, ctl, state_ch, direction != "command" ? f : none, rng);
+  Link command(ctl, plant, command_ch, direction != "state" ? f : none, rng);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  if (!ready_file.empty()) {
+    try {
+      peic::cli::write_ready_file(ready_file, "peic_lcm_fault_proxy");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "peic_lcm_fault_proxy: %s\n", e.what());
+      return 1;
+    }
+  }
 
   pollfd fds[2] = {{plant.getFileno(), POLLIN, 0}, {ctl.getFileno(), POLLIN, 0}};
   while (!g_stop) {
@@ -192,18 +230,13 @@ int main(int argc, char** argv) {
       if (fds[1].revents & POLLIN) ctl.handle();
     }
   }
-  const std::string summary = args.str("summary");
   if (!summary.empty()) {
-    std::FILE* out = std::fopen(summary.c_str(), "w");
-    if (!out) {
-      std::fprintf(stderr, "peic_lcm_fault_proxy: cannot write %s\n", summary.c_str());
+    try {
+      peic::cli::write_json_file(summary, {{"state", counts_json(state)}, {"command", counts_json(command)}});
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "peic_lcm_fault_proxy: %s\n", e.what());
       return 1;
     }
-    std::fprintf(out, "{\n");
-    write_counts(out, "state", state, false);
-    write_counts(out, "command", command, true);
-    std::fprintf(out, "}\n");
-    std::fclose(out);
   }
   std::fprintf(stderr, "peic_lcm_fault_proxy: state %ld in, %ld out; command %ld in, %ld out\n",
                state.counts().received, state.counts().forwarded, command.counts().received,

@@ -17,33 +17,42 @@
 namespace {
 const char* kUsage =
     "usage: peic_lcm_inject --channel NAME --kind KIND [options]\n"
-    "Publishes bad messages on an LCM channel.\n"
-    "  --kind KIND     garbage | truncated-state | truncated-command | nan-state | nan-command | wrong-type\n"
-    "  --count N       messages to send (default 100)\n"
-    "  --rate HZ       messages per second (default 200)\n"
-    "  --joints N      joints/inputs in the messages (default 2)\n"
-    "  --sender-id N   sender id in the messages (default 1)\n"
-    "  --sequence N    first sequence number (default 0)\n"
-    "  --seed N        random seed (default 1)\n"
-    "  --lcm-url URL   (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152)\n";
+    "Publishes bad messages on an LCM channel.";
+const char* kFooter = "Exit status: 0 done, 1 LCM could not start, 2 usage.";
 }  // namespace
 
 int main(int argc, char** argv) {
-  peic::cli::Args args(argc, argv, kUsage);
-  args.allow({"channel", "kind", "count", "rate", "joints", "sender-id", "sequence", "seed", "lcm-url"});
-  const std::string channel = args.required("channel"), kind = args.required("kind");
-  const long count = args.integer("count", 100);
-  const double rate = args.num("rate", 200.0);
-  const int joints = static_cast<int>(args.integer("joints", 2));
-  if (rate <= 0 || joints < 1 || joints > peic::lcm::kMaxJoints) args.fail("--rate must be > 0 and --joints in 1..16");
-  lcm::LCM lc(args.str("lcm-url", peic::lcm::kDefaultUrl));
+  peic::cli::App app("peic_lcm_inject", kUsage, kFooter);
+  std::string channel, kind, url = peic::lcm::kDefaultUrl;
+  long count = 100, seed = 1;
+  double rate = 200.0;
+  int joints = 2;
+  std::int32_t sender_id = 1;
+  std::int64_t seq = 0;
+  app.add_option("--channel", channel, "channel to publish on")->required()->option_text("NAME");
+  app.add_option("--kind", kind, "garbage | truncated-state | truncated-command | nan-state | nan-command | wrong-type")
+      ->required()
+      ->option_text("KIND")
+      ->check(peic::cli::one_of({"garbage", "truncated-state", "truncated-command", "nan-state", "nan-command",
+                                 "wrong-type"}));
+  app.add_option("--count", count, "messages to send (default 100)")->option_text("N");
+  app.add_option("--rate", rate, "messages per second (default 200)")->option_text("HZ")->check(peic::cli::positive());
+  app.add_option("--joints", joints, "joints/inputs in the messages (default 2)")
+      ->option_text("N")
+      ->check(peic::cli::in_range(1, peic::lcm::kMaxJoints));
+  app.add_option("--sender-id", sender_id, "sender id in the messages (default 1)")->option_text("N");
+  app.add_option("--sequence", seq, "first sequence number (default 0)")->option_text("N");
+  app.add_option("--seed", seed, "random seed (default 1)")->option_text("N");
+  app.add_option("--lcm-url", url, std::string("(default ") + peic::lcm::kDefaultUrl + ")")->option_text("URL");
+  app.parse_or_exit(argc, argv);
+  lcm::LCM lc(url);
   if (!lc.good()) {
     std::fprintf(stderr, "peic_lcm_inject: LCM could not start\n");
     return 1;
   }
-  std::mt19937 rng(static_cast<unsigned>(args.integer("seed", 1)));
+  std::mt19937 rng(static_cast<unsigned>(seed));
   peic::lcmt_robot_state st{};
-  st.sender_id = static_cast<std::int32_t>(args.integer("sender-id", 1));
+  st.sender_id = sender_id;
   st.num_joints = static_cast<int8_t>(joints);
   st.position.assign(joints, 0.0);
   st.velocity.assign(joints, 0.0);
@@ -52,7 +61,6 @@ int main(int argc, char** argv) {
   cmd.sender_id = st.sender_id;
   cmd.num_inputs = static_cast<int8_t>(joints);
   cmd.input.assign(joints, 0.0);
-  std::int64_t seq = args.integer("sequence", 0);
   const auto period = std::chrono::duration<double>(1.0 / rate);
   for (long i = 0; i < count; ++i, ++seq) {
     std::vector<std::uint8_t> buf;
@@ -82,8 +90,6 @@ int main(int argc, char** argv) {
     } else if (kind == "wrong-type") {
       peic::lcmt_controller_status s{};
       encode(s);
-    } else {
-      args.fail("unknown --kind '" + kind + "'");
     }
     lc.publish(channel, buf.data(), static_cast<unsigned>(buf.size()));
     std::this_thread::sleep_for(period);

@@ -16,10 +16,8 @@ const char* kUsage =
     "Decodes an LCM log of peic traffic with the generated types.\n"
     "  (default)       CSV: log_us,channel,type,status,utime,sequence,mode_or_status,sender_us,values...\n"
     "                  (sender_us: a command's controller_utime, the controller's monotonic clock)\n"
-    "                  type is state|command|status|unknown; status is the decoder's verdict\n"
-    "  --summary       one line per channel: events, decoded, malformed, by type\n"
-    "  --channel NAME  only this channel\n"
-    "Exit status: 0 ok, 1 the log cannot be read, 2 usage.\n";
+    "                  type is state|command|status|unknown; status is the decoder's verdict";
+const char* kFooter = "Exit status: 0 ok, 1 the log cannot be read, 2 usage.";
 
 struct Count {
   long events = 0, ok = 0, bad = 0;
@@ -29,17 +27,18 @@ struct Count {
 }  // namespace
 
 int main(int argc, char** argv) {
-  peic::cli::Args args(argc, argv, kUsage);
-  args.allow({"summary", "channel"});
-  if (args.positional().size() != 1) args.fail("one LOGFILE is needed");
-  const std::string path = args.positional()[0];
+  peic::cli::App app("peic_lcm_log", kUsage, kFooter);
+  std::string path, only;
+  bool summary = false;
+  app.add_option("LOGFILE", path, "the log (lcm-logger's file)")->required();
+  app.add_flag("--summary", summary, "one line per channel: events, decoded, malformed, by type");
+  app.add_option("--channel", only, "only this channel")->option_text("NAME");
+  app.parse_or_exit(argc, argv);
   lcm::LogFile log(path, "r");
   if (!log.good()) {
     std::fprintf(stderr, "peic_lcm_log: %s: cannot open as an LCM log\n", path.c_str());
     return 1;
   }
-  const bool summary = args.has("summary");
-  const std::string only = args.str("channel");
   std::map<std::string, Count> counts;
   if (!summary) std::printf("log_us,channel,type,status,utime,sequence,mode_or_status,sender_us,values\n");
   peic::lcmt_robot_state st;

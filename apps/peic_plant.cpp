@@ -31,28 +31,11 @@ namespace {
 
 const char* kUsage =
     "usage: peic_plant --config EXPERIMENT.yaml [options]\n"
-    "Runs the MuJoCo plant of an experiment and talks to a controller over LCM.\n"
-    "  --config FILE         experiment config (robot, plant MJCF, sensors, rate)\n"
-    "  --plant-model FILE    another MJCF of the same robot (default: the config's plant.mjcf)\n"
-    "  --lockstep            advance one period only when the command answering the last state came (default)\n"
-    "  --realtime            physics paced by the wall clock, state published every period regardless\n"
-    "  --rt-policy POLICY    --realtime: ignore | preferred (default: SCHED_FIFO 70 if permitted) | required\n"
-    "  --duration S          plant time to run (default: the config's duration_s)\n"
-    "  --watchdog-ms MS      no fresh command for this long -> input zero, flagged (default 20; lockstep 1000)\n"
-    "  --stall-ms MS         --realtime: a physics step this late means the host itself stalled (default 10)\n"
-    "  --stall-policy P      --realtime: pause (default: the simulated world stops while its host is frozen) |\n"
-    "                        catch-up (simulate the frozen time at once, with the input of that moment)\n"
-    "  --exit-after-silence S  lockstep: exit 3 when no command came for this long (default 5)\n"
-    "  --lcm-url URL         (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152)\n"
-    "  --state-channel NAME  (default PEIC_STATE)   --command-channel NAME (default PEIC_COMMAND)\n"
-    "  --sender-id N         this plant's id in its states (default 1)\n"
-    "  --controller-id N     accept commands only from this sender (default: any)\n"
-    "  --summary FILE        JSON: periods run, divergence (non-finite, joint range, balance), round trip, watchdog\n"
-    "  --balance-limit RAD   |unactuated angle| beyond this counts as lost balance (default: the config's)\n"
-    "  --inject-nan-at S     fault injection: publish one state with a NaN angle at plant time S\n"
-    "  --truth-csv FILE      write the true state per period, model coordinates (evaluation only; never sent)\n"
-    "  --repo DIR            where the config's relative paths start (default: the source tree)\n"
-    "Exit status: 0 done, 1 setup error, 2 usage, 3 controller silent (lockstep), 4 simulation became non-finite.\n";
+    "Runs the MuJoCo plant of an experiment and talks to a controller over LCM. At the end of\n"
+    "its run (duration done, SIGINT/SIGTERM) it publishes its last state again flagged\n"
+    "STATUS_END_OF_RUN (3 times), then writes its files.";
+const char* kFooter =
+    "Exit status: 0 done, 1 setup error, 2 usage, 3 controller silent (lockstep), 4 simulation became non-finite.";
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
@@ -67,17 +50,73 @@ struct TruthRow {
 }  // namespace
 
 int main(int argc, char** argv) {
-  peic::cli::Args args(argc, argv, kUsage);
-  args.allow({"config", "plant-model", "lockstep", "realtime", "duration", "watchdog-ms", "exit-after-silence",
-              "lcm-url", "state-channel", "command-channel", "sender-id", "controller-id", "truth-csv", "repo", "summary", "balance-limit", "inject-nan-at", "rt-policy",
-              "stall-ms", "stall-policy"});
-  if (args.has("lockstep") && args.has("realtime")) args.fail("--lockstep and --realtime exclude each other");
-  const bool realtime = args.has("realtime");
-  const std::string repo = peic::cli::data_root(args);
+  peic::cli::App app("peic_plant", kUsage, kFooter);
+  std::string config, plant_model, rt_policy = "preferred", stall_policy = "pause", url = peic::lcm::kDefaultUrl;
+  std::string state_ch = "PEIC_STATE", cmd_ch = "PEIC_COMMAND", summary, truth_csv, repo_arg, ready_file;
+  bool lockstep = false, realtime = false;
+  double duration = 0, watchdog_ms = 0, stall_ms = 10.0, silence_s = 5.0, balance_limit = 0, inject_nan_s = 0;
+  std::int32_t sender_id = 1, controller_id = -1;
+  app.add_option("--config", config, "experiment config (robot, plant MJCF, sensors, rate)")
+      ->required()
+      ->option_text("FILE");
+  app.add_option("--plant-model", plant_model, "another MJCF of the same robot (default: the config's plant.mjcf)")
+      ->option_text("FILE");
+  CLI::Option* lockstep_opt =
+      app.add_flag("--lockstep", lockstep,
+                   "advance one period only when the command answering the last state came (default)");
+  app.add_flag("--realtime", realtime, "physics paced by the wall clock, state published every period regardless")
+      ->excludes(lockstep_opt);
+  app.add_option("--rt-policy", rt_policy,
+                 "--realtime: ignore | preferred (default: SCHED_FIFO 70 if permitted) | required")
+      ->option_text("POLICY")
+      ->check(peic::cli::one_of({"ignore", "preferred", "required"}));
+  CLI::Option* duration_opt =
+      app.add_option("--duration", duration, "plant time to run (default: the config's duration_s)")->option_text("S");
+  CLI::Option* watchdog_opt =
+      app.add_option("--watchdog-ms", watchdog_ms,
+                     "no fresh command for this long -> input zero, flagged (default 20; lockstep 1000)")
+          ->option_text("MS");
+  app.add_option("--stall-ms", stall_ms, "--realtime: a physics step this late means the host itself stalled (default 10)")
+      ->option_text("MS")
+      ->check(peic::cli::positive());
+  app.add_option("--stall-policy", stall_policy,
+                 "--realtime: pause (default: the simulated world stops while its host is frozen) |\n"
+                 "catch-up (simulate the frozen time at once, with the input of that moment)")
+      ->option_text("P")
+      ->check(peic::cli::one_of({"pause", "catch-up"}));
+  app.add_option("--exit-after-silence", silence_s, "lockstep: exit 3 when no command came for this long (default 5)")
+      ->option_text("S");
+  app.add_option("--lcm-url", url, std::string("(default ") + peic::lcm::kDefaultUrl + ")")->option_text("URL");
+  app.add_option("--state-channel", state_ch, "(default PEIC_STATE)")->option_text("NAME");
+  app.add_option("--command-channel", cmd_ch, "(default PEIC_COMMAND)")->option_text("NAME");
+  app.add_option("--sender-id", sender_id, "this plant's id in its states (default 1)")->option_text("N");
+  app.add_option("--controller-id", controller_id, "accept commands only from this sender (default: any)")
+      ->option_text("N");
+  app.add_option("--summary", summary,
+                 "JSON: periods run, divergence (non-finite, joint range, balance), round trip, watchdog")
+      ->option_text("FILE");
+  CLI::Option* balance_opt =
+      app.add_option("--balance-limit", balance_limit,
+                     "|unactuated angle| beyond this counts as lost balance (default: the config's)")
+          ->option_text("RAD");
+  CLI::Option* inject_opt =
+      app.add_option("--inject-nan-at", inject_nan_s, "fault injection: publish one state with a NaN angle at plant time S")
+          ->option_text("S");
+  app.add_option("--truth-csv", truth_csv,
+                 "write the true state per period, model coordinates (evaluation only; never sent)")
+      ->option_text("FILE");
+  app.add_option("--repo", repo_arg, "where the config's relative paths start (default: the source tree)")
+      ->option_text("DIR");
+  app.add_option("--ready-file", ready_file,
+                 "right before the first state is published, write FILE (FILE.tmp renamed):\n"
+                 "{\"program\": \"peic_plant\", \"pid\": PID}")
+      ->option_text("FILE");
+  app.parse_or_exit(argc, argv);
+  const std::string repo = peic::cli::data_root(repo_arg);
 
   try {
-    peic::ExperimentConfig cfg = peic::load_experiment_config(args.required("config"));
-    if (args.has("plant-model")) cfg.mjcf = peic::cli::absolute(args.str("plant-model"));
+    peic::ExperimentConfig cfg = peic::load_experiment_config(config);
+    if (!plant_model.empty()) cfg.mjcf = peic::cli::absolute(plant_model);
     const peic::experiment::RobotDescription rd = peic::experiment::robot_description(cfg.robot);
     peic::sim::MujocoPlant plant(peic::ExperimentConfig::resolve(repo, cfg.mjcf), rd.joints, rd.num_actuated);
     peic::sim::SensorModel sensors(peic::experiment::sensor_options(cfg));
@@ -87,30 +126,22 @@ int main(int argc, char** argv) {
     if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
       throw peic::Error("the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
                         std::to_string(plant.timestep()) + " s");
-    const double duration = args.num("duration", cfg.duration_s);
+    if (duration_opt->count() == 0) duration = cfg.duration_s;
     const auto periods = static_cast<std::int64_t>(std::llround(duration * cfg.rate_hz));
     const auto period_us = static_cast<std::int64_t>(std::llround(T * 1e6));
     // Lockstep: plant time stands still while it waits, so the watchdog can be long.
-    const double watchdog_s = args.num("watchdog-ms", realtime ? 20.0 : 1000.0) * 1e-3;
+    const double watchdog_s = (watchdog_opt->count() ? watchdog_ms : realtime ? 20.0 : 1000.0) * 1e-3;
     const auto watchdog_ns = static_cast<std::int64_t>(watchdog_s * 1e9);
-    const double silence_s = args.num("exit-after-silence", 5.0);
     // A host stall (VM descheduled, SMI) freezes this process and the
     // controller alike. A real robot's physics would go on; the simulated
     // world pauses instead, so that a freeze of the simulating host is not
     // charged to the controller. A late controller alone still meets a plant
     // on time (its watchdog zeroes the input). Stalls are counted (--summary).
-    const double stall_ms = args.num("stall-ms", 10.0);
-    if (!(stall_ms > 0)) args.fail("--stall-ms must be > 0");
     const auto stall_ns = static_cast<std::int64_t>(stall_ms * 1e6);
-    const std::string stall_policy = args.str("stall-policy", "pause");
-    if (stall_policy != "pause" && stall_policy != "catch-up") args.fail("--stall-policy must be pause or catch-up");
     const bool pause_on_stall = stall_policy == "pause";
-    const std::int32_t sender_id = static_cast<std::int32_t>(args.integer("sender-id", 1));
-    const std::string state_ch = args.str("state-channel", "PEIC_STATE");
-    const std::string cmd_ch = args.str("command-channel", "PEIC_COMMAND");
 
-    peic::lcm::Node node(args.str("lcm-url", peic::lcm::kDefaultUrl));
-    peic::lcm::CommandListener commands(node, cmd_ch, n, static_cast<std::int32_t>(args.integer("controller-id", -1)));
+    peic::lcm::Node node(url);
+    peic::lcm::CommandListener commands(node, cmd_ch, n, controller_id);
     node.start();
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
@@ -128,7 +159,7 @@ int main(int argc, char** argv) {
     msg.applied_input.assign(N, 0.0);
 
     std::vector<TruthRow> truth;
-    const bool want_truth = args.has("truth-csv");
+    const bool want_truth = !truth_csv.empty();
     if (want_truth) truth.reserve(static_cast<std::size_t>(periods) + 1);
 
     Eigen::VectorXd qm, qdm, u = Eigen::VectorXd::Zero(n);
@@ -139,7 +170,7 @@ int main(int argc, char** argv) {
     int status = 0;
 
     const std::int64_t inject_nan_at =
-        args.has("inject-nan-at") ? static_cast<std::int64_t>(std::llround(args.num("inject-nan-at", 0) * cfg.rate_hz)) : -1;
+        inject_opt->count() ? static_cast<std::int64_t>(std::llround(inject_nan_s * cfg.rate_hz)) : -1;
     // Round trip: from publishing state k to receiving the command that echoes k.
     constexpr int kSent = 1024;
     std::vector<std::int64_t> sent_ns(kSent, 0);
@@ -176,10 +207,20 @@ int main(int argc, char** argv) {
       }
       return false;
     };
+    // Watchdog trips, on this process's clock: the first one's time after the last command.
+    std::int64_t watchdog_trips = 0;
+    double first_trip_t = -1.0, first_trip_after_ms = -1.0;
+    std::int64_t period_now = 0;  // the period being simulated (for the trip's plant time)
     auto watchdog = [&]() -> bool {
-      if (peic::rt::monotonic_ns() - last_cmd_ns > watchdog_ns) {
-        if (!(status & peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT))
+      const std::int64_t silent_ns = peic::rt::monotonic_ns() - last_cmd_ns;
+      if (silent_ns > watchdog_ns) {
+        if (!(status & peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT)) {
           std::fprintf(stderr, "peic_plant: no command for %.0f ms: input set to zero\n", watchdog_s * 1e3);
+          if (watchdog_trips++ == 0) {
+            first_trip_t = period_now * T;
+            first_trip_after_ms = silent_ns * 1e-6;
+          }
+        }
         u.setZero();
         status |= peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT;
         return true;
@@ -189,7 +230,7 @@ int main(int argc, char** argv) {
 
     if (realtime) {  // the simulated hardware keeps its own pace, as a real robot's firmware would
       peic::rt::RealtimeOptions ro;
-      ro.policy = peic::rt::parse_realtime_policy(args.str("rt-policy", "preferred"));
+      ro.policy = peic::rt::parse_realtime_policy(rt_policy);
       ro.fifo_priority = 70;
       const peic::rt::RealtimeStatus rs = peic::rt::configure_realtime(ro);
       std::fprintf(stderr, "peic_plant: %s\n", rs.message.c_str());
@@ -203,14 +244,16 @@ int main(int argc, char** argv) {
     double diverge_time = -1.0;
     std::string diverge_reason;
     std::int64_t periods_run = 0;
-    const double balance_limit = args.num("balance-limit", cfg.balance_loss_limit);
+    if (balance_opt->count() == 0) balance_limit = cfg.balance_loss_limit;
     const auto substep_ns = static_cast<std::int64_t>(std::llround(plant.timestep() * 1e9));
+    if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_plant");
     std::int64_t t_start_ns = peic::rt::monotonic_ns();
     peic::rt::LatencyHistogram lateness;  // realtime: how late each physics step began
-    std::int64_t host_stalls = 0, stalled_ns = 0, longest_stall_ns = 0;
+    std::int64_t host_stalls = 0, stalled_ns = 0, longest_stall_ns = 0, paused_ns = 0, late_periods = 0;
     bool in_stall = false;
     for (std::int64_t k = 0; k < periods && !g_stop; ++k) {
       periods_run = k + 1;
+      period_now = k;
       publish_state(k);
       if (!realtime) {
         // lockstep: wait for the command answering state k; re-send the state
@@ -249,6 +292,7 @@ int main(int argc, char** argv) {
           if (peic::rt::monotonic_ns() < target) peic::rt::sleep_until_ns(target);
           const std::int64_t late_ns = peic::rt::monotonic_ns() - target;
           lateness.record(late_ns * 1e-3);
+          if (j == 0 && late_ns > substeps * substep_ns) ++late_periods;  // simulated a period or more late
           const bool stalled = late_ns > stall_ns;
           if (stalled && !in_stall) {  // a stall's onset (catch-up stays late for a while)
             ++host_stalls;
@@ -265,6 +309,7 @@ int main(int argc, char** argv) {
               const std::int64_t pause_ns = (late_ns + grid_ns - 1) / grid_ns * grid_ns;
               t_start_ns += pause_ns;
               last_cmd_ns += pause_ns;
+              paused_ns += pause_ns;
               peic::rt::sleep_until_ns(target + pause_ns);
             }
           }
@@ -304,35 +349,56 @@ int main(int argc, char** argv) {
         break;
       }
     }
-    node.stop();
-    if (args.has("summary")) {
-      const std::string path = args.str("summary"), tmp = path + ".tmp";
-      std::FILE* f = std::fopen(tmp.c_str(), "w");
-      if (!f) throw peic::FileError(path, "cannot open for writing");
-      std::fprintf(f, "{\n  \"robot\": \"%s\",\n  \"mode\": \"%s\",\n  \"rate_hz\": %.6g,\n  \"periods\": %lld,\n",
-                   cfg.robot.c_str(), realtime ? "realtime" : "lockstep", cfg.rate_hz, static_cast<long long>(periods_run));
-      std::fprintf(f, "  \"duration_s\": %.6f,\n  \"diverged\": %s,\n  \"diverge_time_s\": %.6f,\n  \"diverge_reason\": \"%s\",\n",
-                   periods_run * T, diverged ? "true" : "false", diverge_time, diverge_reason.c_str());
-      std::fprintf(f, "  \"commands_applied\": %lld,\n  \"watchdog_periods\": %lld,\n", static_cast<long long>(commands_applied),
-                   static_cast<long long>(watchdog_periods));
-      std::fprintf(f, "  \"commands\": {\"malformed\": %llu, \"non_finite\": %llu, \"other_sender\": %llu, \"out_of_order\": %llu, \"resyncs\": %llu},\n",
-                   static_cast<unsigned long long>(commands.counters().malformed.load()),
-                   static_cast<unsigned long long>(commands.counters().non_finite.load()),
-                   static_cast<unsigned long long>(commands.counters().other_sender.load()),
-                   static_cast<unsigned long long>(commands.counters().out_of_order.load()),
-                   static_cast<unsigned long long>(commands.counters().resyncs.load()));
-      peic::cli::json_percentiles(f, "round_trip_us", round_trip, true);
-      if (realtime) {
-        peic::cli::json_percentiles(f, "step_lateness_us", lateness, true);
-        std::fprintf(f, "  \"host_stalls\": {\"policy\": \"%s\", \"threshold_ms\": %.6g, \"count\": %lld, \"total_ms\": %.3f, \"longest_ms\": %.3f},\n",
-                     stall_policy.c_str(), stall_ms, static_cast<long long>(host_stalls), stalled_ns * 1e-6,
-                     longest_stall_ns * 1e-6);
+    if (exit_code == 0) {
+      // End of run: the last state again, flagged, so that the controller stops instead of
+      // taking the silence for a dead plant; the next sequence numbers (a receiver ignores a
+      // repeated one), 3 times in case a datagram is lost. Then the files.
+      msg.status = status | peic::lcmt_robot_state::STATUS_END_OF_RUN;
+      if (qm.size() == N)
+        for (int i = 0; i < N; ++i) msg.position[i] = qm[i];  // the reading, without an injected fault
+      for (int i = 0; i < 3; ++i) {
+        ++msg.sequence;
+        node.lcm().publish(state_ch, &msg);
       }
-      std::fprintf(f, "  \"exit_code\": %d\n}\n", exit_code);
-      if (std::fclose(f) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) throw peic::FileError(path, "could not write");
+    }
+    node.stop();
+    if (!summary.empty()) {
+      using peic::cli::Json;
+      const auto& c = commands.counters();
+      Json j;
+      j["robot"] = cfg.robot;
+      j["mode"] = realtime ? "realtime" : "lockstep";
+      j["rate_hz"] = cfg.rate_hz;
+      j["periods"] = periods_run;
+      j["duration_s"] = periods_run * T;
+      j["diverged"] = diverged;
+      j["diverge_time_s"] = diverge_time;  // -1 when it did not diverge
+      j["diverge_reason"] = diverge_reason;
+      j["commands_applied"] = commands_applied;
+      j["watchdog_periods"] = watchdog_periods;
+      j["watchdog"] = {{"timeout_ms", watchdog_s * 1e3}, {"trips", watchdog_trips}};
+      if (watchdog_trips > 0)
+        j["watchdog"]["first_trip"] = {{"t_s", first_trip_t}, {"after_last_command_ms", first_trip_after_ms}};
+      j["commands"] = {{"malformed", c.malformed.load()},     {"non_finite", c.non_finite.load()},
+                       {"other_sender", c.other_sender.load()}, {"out_of_order", c.out_of_order.load()},
+                       {"resyncs", c.resyncs.load()}};
+      j["round_trip_us"] = peic::cli::percentiles(round_trip);
+      if (realtime) {
+        j["step_lateness_us"] = peic::cli::percentiles(lateness);
+        j["host_stalls"] = {{"policy", stall_policy},
+                            {"threshold_ms", stall_ms},
+                            {"count", host_stalls},
+                            {"total_ms", stalled_ns * 1e-6},
+                            {"longest_ms", longest_stall_ns * 1e-6},
+                            {"paused_ms", paused_ns * 1e-6},
+                            {"caught_up_periods", late_periods}};
+      }
+      j["exit_code"] = exit_code;
+      peic::cli::write_json_file(summary, j);
     }
     if (want_truth) {
-      const std::string path = args.str("truth-csv"), tmp = path + ".tmp";
+      const std::string& path = truth_csv;
+      const std::string tmp = path + ".tmp";
       std::ofstream f(tmp);
       f << "t,sequence";
       for (int i = 0; i < N; ++i) f << ",q" << i + 1;

@@ -1,96 +1,53 @@
-// A small command-line parser shared by the programs: --name VALUE and
-// --flag options, --help, and one clear error line (exit status 2) for a bad
-// or unknown option.
+// The programs' command lines (CLI11) with the project's conventions: -h/--help
+// prints the usage text, the options and the exit statuses on stdout (exit 0);
+// a usage error is one line `PROG: what (see --help)` on stderr (exit 2); an
+// option that takes one value may be given once.
 #pragma once
 
-#include <cerrno>
-#include <cstdio>
-#include <cstdlib>
-#include <map>
+#include <CLI/CLI.hpp>
+
 #include <string>
 #include <vector>
 
 namespace peic::cli {
 
-class Args {
+/// A CLI::App whose help starts with `usage` (the usage line and what the program does), lists
+/// the options and ends with `footer` (the exit statuses). Subcommands inherit its conventions.
+class App : public CLI::App {
  public:
-  Args(int argc, char** argv, std::string usage) : prog_(argv[0]), usage_(std::move(usage)) {
-    for (int i = 1; i < argc; ++i) {
-      std::string a = argv[i];
-      if (a == "-h" || a == "--help") {
-        std::printf("%s", usage_.c_str());
-        std::exit(0);
-      }
-      if (a.rfind("--", 0) != 0) {
-        positional_.push_back(a);
-        continue;
-      }
-      const auto eq = a.find('=');
-      if (eq != std::string::npos) {
-        opts_[a.substr(2, eq - 2)] = a.substr(eq + 1);
-      } else if (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0) {
-        opts_[a.substr(2)] = argv[++i];
-      } else {
-        opts_[a.substr(2)] = "";
-      }
-    }
-  }
+  App(const std::string& name, const std::string& usage, const std::string& footer = "");
 
-  /// Declares the options this program knows; any other one is an error.
-  void allow(const std::vector<std::string>& names) {
-    for (const auto& [k, v] : opts_) {
-      bool ok = false;
-      for (const auto& n : names) ok = ok || n == k;
-      if (!ok) fail("unknown option --" + k);
-    }
-  }
+  /// Parses argv. --help: the help on stdout, exit 0; a usage error: one line on stderr, exit 2.
+  void parse_or_exit(int argc, char** argv);
 
-  bool has(const std::string& name) const { return opts_.count(name) != 0; }
-  const std::vector<std::string>& positional() const { return positional_; }
-
-  std::string str(const std::string& name, const std::string& def = "") const {
-    auto it = opts_.find(name);
-    return it == opts_.end() ? def : it->second;
-  }
-  std::string required(const std::string& name) const {
-    auto it = opts_.find(name);
-    if (it == opts_.end() || it->second.empty()) fail("--" + name + " is required");
-    return it->second;
-  }
-  double num(const std::string& name, double def) const {
-    auto it = opts_.find(name);
-    if (it == opts_.end()) return def;
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(it->second.c_str(), &end);
-    if (it->second.empty() || *end != '\0' || errno != 0) fail("--" + name + " needs a number, got '" + it->second + "'");
-    return v;
-  }
-  long integer(const std::string& name, long def) const {
-    auto it = opts_.find(name);
-    if (it == opts_.end()) return def;
-    char* end = nullptr;
-    errno = 0;
-    const long v = std::strtol(it->second.c_str(), &end, 10);
-    if (it->second.empty() || *end != '\0' || errno != 0) fail("--" + name + " needs an integer, got '" + it->second + "'");
-    return v;
-  }
-
-  [[noreturn]] void fail(const std::string& what) const {
-    std::fprintf(stderr, "%s: %s (see --help)\n", prog_.c_str(), what.c_str());
-    std::exit(2);
-  }
-
- private:
-  std::string prog_, usage_;
-  std::map<std::string, std::string> opts_;
-  std::vector<std::string> positional_;
+  /// A usage error found after parsing: `PROG: what (see --help)` on stderr, exit 2.
+  [[noreturn]] void fail(const std::string& what) const;
 };
+
+/// Sets MultiOptionPolicy::Throw on every option of app (and its subcommands) that takes one
+/// value: given twice, it is a usage error. parse_or_exit calls it.
+void refuse_repeats(CLI::App& app);
+
+/// Number checks of an option's value, with the message `--name: must be ..., got 'v'`;
+/// NaN never passes.
+CLI::Validator positive();
+CLI::Validator non_negative();
+CLI::Validator in_range(double lo, double hi);
+/// The value is one of `words`.
+CLI::Validator one_of(const std::vector<std::string>& words);
+/// A comma-separated list of finite numbers / of non-empty names.
+CLI::Validator number_list();
+CLI::Validator name_list();
+
+/// Splits a comma-separated list (checked by number_list / name_list).
+std::vector<double> split_numbers(const std::string& list);
+std::vector<std::string> split_names(const std::string& list);
 
 /// A path given on the command line, made absolute against the working directory.
 std::string absolute(const std::string& path);
 
-/// The repository/data root: --repo, else the build's source tree if it exists, else the install's data dir.
-std::string data_root(const Args& a);
+/// The repository/data root: repo (--repo) if given, else the build's source tree if it exists,
+/// else the install's data dir.
+std::string data_root(const std::string& repo);
 
 }  // namespace peic::cli

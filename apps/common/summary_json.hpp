@@ -1,18 +1,26 @@
-// Pieces of the programs' JSON summaries (--results, --summary).
+// The programs' JSON files (--results, --summary, --ready-file): built as
+// nlohmann::ordered_json (keys in the order written), dumped with indent 2 to
+// PATH.tmp and renamed to PATH. A non-finite number is written as null.
 #pragma once
 
-#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include <string>
 
 #include "peic/rt/histogram.hpp"
 
 namespace peic::cli {
 
-/// `  "name": {"count": .., "mean": .., "p50": .., "p99": .., "p999": .., "max": ..}` and a
-/// comma unless it is the last member.
-inline void json_percentiles(std::FILE* f, const char* name, const rt::LatencyHistogram& h, bool comma) {
-  std::fprintf(f, "  \"%s\": {\"count\": %llu, \"mean\": %.3f, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f}%s\n",
-               name, static_cast<unsigned long long>(h.count()), h.mean(), h.percentile(0.5), h.percentile(0.99),
-               h.percentile(0.999), h.max(), comma ? "," : "");
-}
+using Json = nlohmann::ordered_json;
+
+/// {"count", "mean", "p50", "p99", "p999", "max"} of h; an empty histogram's statistics are null.
+Json percentiles(const rt::LatencyHistogram& h);
+
+/// Writes j (indent 2) to path.tmp and renames it to path; throws peic::FileError.
+void write_json_file(const std::string& path, const Json& j);
+
+/// The readiness signal: one line {"program": program, "pid": this process} in path.tmp,
+/// renamed to path. Throws peic::FileError.
+void write_ready_file(const std::string& path, const std::string& program);
 
 }  // namespace peic::cli

@@ -1,6 +1,8 @@
-# model_info_test runs the peic_model_info binary: build it first.
+# model_info_test runs the peic_model_info binary: build it first; it reads its JSON with nlohmann-json.
 if(TARGET model_info_test AND TARGET peic_model_info)
   add_dependencies(model_info_test peic_model_info)
+  find_package(nlohmann_json 3 CONFIG REQUIRED)
+  target_link_libraries(model_info_test PRIVATE nlohmann_json::nlohmann_json)
 endif()
 
 # Plant and controller as two processes over LCM (Python unittest driver).
@@ -19,13 +21,17 @@ set(_peic_proc_tests
   FaultProxy.test_drop_10_percent_holds_and_stays_up
   FaultProxy.test_duplicates_and_reordering_are_ignored
   FaultProxy.test_delay_of_4_periods_trips_the_stale_state_reaction
-  FaultProxy.test_flipped_bits_are_dropped_or_range_checked)
+  FaultProxy.test_flipped_bits_are_dropped_or_range_checked
+  Launcher.test_controller_failing_at_start_leaves_no_process
+  Launcher.test_missing_config_leaves_no_process
+  Launcher.test_ctrl_c_tears_down_every_child
+  Launcher.test_sigterm_tears_down_every_child)
 foreach(t ${_peic_proc_tests})
   add_test(NAME processes.${t}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/processes_test.py
             --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} ${t})
   set(_labels integration)
-  if(t MATCHES "^Realtime|^Faults|^FaultProxy|^HostStall")
+  if(t MATCHES "^Realtime|^Faults|^FaultProxy|^HostStall|^Launcher.test_(ctrl_c|sigterm)")
     list(APPEND _labels timing)
     # real-time cases must not share the 2 cores with other tests
     set_tests_properties(processes.${t} PROPERTIES RUN_SERIAL TRUE)
@@ -59,3 +65,4 @@ add_test(NAME apps.closed_loop_rejects_input_delay_beyond_the_period
   COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_peic_physical.yaml --duration 1 --input-delay-substeps 9)
 set_tests_properties(apps.closed_loop_rejects_input_delay_beyond_the_period PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "input_delay_substeps 9 is not in \\[0, 5\\]")
+include(${CMAKE_CURRENT_SOURCE_DIR}/apps/cli.cmake)

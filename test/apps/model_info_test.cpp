@@ -8,6 +8,10 @@
 #include <fstream>
 #include <sys/wait.h>
 
+#include <nlohmann/json.hpp>
+
+#include "temp_dir.hpp"
+
 namespace {
 
 const std::string kBinary = std::string(PEIC_BINARY_DIR) + "/apps/peic_model_info";
@@ -19,18 +23,15 @@ struct Result {
 };
 
 Result run(const std::string& args) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path();
-  const std::string out = (dir / "peic_model_info_test.out").string();
-  const std::string err = (dir / "peic_model_info_test.err").string();
+  const peic::test::ScopedTempDir dir("peic_model_info_test");  // cases run as parallel processes
+  const std::string out = (dir / "stdout").string();
+  const std::string err = (dir / "stderr").string();
   const int status = std::system((kBinary + " " + args + " >" + out + " 2>" + err).c_str());
   auto slurp = [](const std::string& p) {
     std::ifstream in(p);
     return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   };
-  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
 }
 
 int count_lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
@@ -48,16 +49,18 @@ TEST(ModelInfo, FurutaCatalogJsonAndMjcfCheck) {
                        "furuta/furuta.xml --motor furuta-catalog --q 0,0 --qd 0,0");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;
-  EXPECT_NE(r.out.find("\"robot\": \"furuta\""), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\"matches_urdf\": true"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\"D\": [[0.0777"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);  // throws on malformed JSON
+  EXPECT_EQ(j.at("robot"), "furuta");
+  EXPECT_EQ(j.at("mjcf").at("matches_urdf"), true) << r.out;
+  EXPECT_NEAR(j.at("D").at(0).at(0).get<double>(), 0.07775, 1e-5) << r.out;
 }
 
 TEST(ModelInfo, LegWithExplicitJoints) {
   const Result r =
       run("--urdf " + kModels + "leg/leg.urdf --mjcf " + kModels + "leg/leg.xml --actuated yaw,hip --unactuated top");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("\"unactuated\": [\"top\"]"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("model").at("unactuated"), nlohmann::json::array({"top"})) << r.out;
 }
 
 TEST(ModelInfo, UsageErrorsExitWithTwoAndOneLine) {

@@ -15,6 +15,7 @@
 #include "peic/experiment/closed_loop.hpp"
 #include "peic/experiment/learning.hpp"
 #include "peic/gp/model_file.hpp"
+#include "temp_dir.hpp"
 
 namespace peic {
 namespace {
@@ -89,9 +90,8 @@ TEST_P(FurutaGp, LearnedModelEicBeatsPhysicalModelEic) {
   lo.log = [](const std::string& s) { std::printf("  %s\n", s.c_str()); };
   const experiment::LearningReport rep = experiment::learn(cfg, kRepo, lo);
   ASSERT_FALSE(rep.collection.failed) << rep.collection.fail_reason;
-  const std::string dir = std::string(PEIC_BINARY_DIR) + "/test_output";
-  std::filesystem::create_directories(dir);
-  const std::string file = dir + "/furuta_gp_test_" + nominal + ".gpm";
+  const peic::test::ScopedTempDir dir("peic_furuta_gp_test");
+  const std::string file = (dir / ("furuta_gp_test_" + nominal + ".gpm")).string();
   gp::save_model(rep.model, file);
   EXPECT_EQ(rep.model.input_dim(), 6);
   EXPECT_EQ(rep.model.num_outputs(), 2);

@@ -15,6 +15,7 @@
 #include "peic/dynamics/physical_model.hpp"
 #include "peic/dynamics/urdf_loader.hpp"
 #include "peic/sim/mjcf_model.hpp"
+#include "temp_dir.hpp"
 #include "test_models.hpp"
 
 namespace peic {
@@ -201,8 +202,7 @@ constexpr const char* kGeneralUrdf = R"(<?xml version="1.0"?>
 )";
 
 TEST(RigidBodyChain, GeneralChainWithFixedJointsMatchesMujoco) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "peic_rigid_body_test";
-  std::filesystem::create_directories(dir);
+  const peic::test::ScopedTempDir dir("peic_rigid_body_test");
   const std::string path = (dir / "general.urdf").string();
   std::ofstream(path) << kGeneralUrdf;
   const RigidBodyChain chain = load_urdf_chain(path);
@@ -234,7 +234,6 @@ TEST(RigidBodyChain, GeneralChainWithFixedJointsMatchesMujoco) {
     ASSERT_LT((H - Eigen::Map<const Eigen::Vector3d>(d->qfrc_bias)).cwiseAbs().maxCoeff(), 1e-9);
     ASSERT_GT(std::abs(D(0, 1)), 1e-4);  // a coupled, non-trivial case
   }
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

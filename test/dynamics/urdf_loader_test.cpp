@@ -8,6 +8,7 @@
 
 #include "peic/dynamics/urdf_loader.hpp"
 #include "test_models.hpp"
+#include "temp_dir.hpp"
 
 namespace peic {
 namespace {
@@ -45,12 +46,6 @@ TEST(UrdfLoader, LegChain) {
 
 class BadUrdf : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("peic_urdf_loader_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
 
   std::string write(const std::string& text) {
     const std::string path = (dir_ / "robot.urdf").string();
@@ -76,7 +71,8 @@ class BadUrdf : public ::testing::Test {
       EXPECT_NE(std::string(e.what()).find(problem), std::string::npos) << e.what();
     }
   }
-  std::filesystem::path dir_;
+  peic::test::ScopedTempDir tmp_{"peic_urdf_loader_test"};
+  const std::filesystem::path& dir_ = tmp_.path();
 };
 
 TEST_F(BadUrdf, MissingFile) { expect_error((dir_ / "absent.urdf").string(), "cannot open"); }

@@ -1,15 +1,19 @@
 // Numerical robustness of GP training and prediction (hardening issue, part 5):
 // degenerate data sets - duplicate inputs, near-collinear inputs, constant
 // targets, a single outlier of 1e6, a 1e-12 noise floor (and all-identical
-// inputs) - for the exact GP and
-// the sparse (SoD, VFE) GPs, with and without normalization. Training either
-// succeeds with finite, positive hyperparameters or throws a peic::Error with a
-// message; prediction never returns NaN/Inf or a negative variance.
+// inputs) - for the exact GP and the sparse (SoD, VFE) GPs, with and without
+// normalization; and two data sets training must refuse (a NaN target, fewer
+// rows than basis points). Each case states what it expects of each method:
+// it trains, and then its hyperparameters are finite, positive and inside
+// hyper_box (train.hpp) and its predictions are never NaN/Inf or a negative
+// variance; or it refuses with exactly a peic::Error whose message says why.
+// A case that should train can therefore not pass by throwing.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 #include <string>
+#include <typeinfo>
 
 #include "peic/core/error.hpp"
 #include "peic/gp/predict.hpp"
@@ -103,26 +107,70 @@ Data identical_inputs() {
   return d;
 }
 
+// A NaN among the targets: refused before anything is trained.
+Data non_finite_target() {
+  Data d;
+  d.X = uniform(30, 2, 12);
+  d.Y.resize(30, 1);
+  d.Y.col(0) = smooth(d.X);
+  d.Y(4, 0) = std::nan("");
+  return d;
+}
+
+// 12 rows: the exact GP trains, the sparse ones cannot pick options().num_basis = 20 basis points.
+Data fewer_rows_than_basis() {
+  Data d;
+  d.X = uniform(12, 2, 13);
+  d.Y.resize(12, 1);
+  d.Y.col(0) = smooth(d.X) + noise(12, 0.01, 14);
+  return d;
+}
+
+// What fit() is expected to do: train, or throw exactly error_type with a
+// message containing message.
+struct Outcome {
+  bool trains;
+  const std::type_info* error_type;
+  const char* message;
+};
+constexpr Outcome kTrains{true, nullptr, nullptr};
+constexpr Outcome refuses(const char* message) { return {false, &typeid(peic::Error), message}; }
+constexpr Outcome kRefusesNonFinite = refuses("GP fit: training data contain NaN or Inf");
+constexpr Outcome kRefusesTooFewRows = refuses("training rows, fewer than the 20 basis points asked for");
+
 struct Case {
   const char* name;
   Data (*make)();
+  Outcome none, sod, vfe;  // per method; the same with and without normalization
 };
-const Case kCases[] = {{"duplicate_inputs", duplicate_inputs},
-                       {"near_collinear", near_collinear},
-                       {"constant_targets", constant_targets},
-                       {"single_outlier", single_outlier},
-                       {"noise_floor", noise_floor},
-                       {"identical_inputs", identical_inputs}};
+// Established by running every case against the current code (all degenerate
+// data sets train with every method, in both tests).
+const Case kCases[] = {{"duplicate_inputs", duplicate_inputs, kTrains, kTrains, kTrains},
+                       {"near_collinear", near_collinear, kTrains, kTrains, kTrains},
+                       {"constant_targets", constant_targets, kTrains, kTrains, kTrains},
+                       {"single_outlier", single_outlier, kTrains, kTrains, kTrains},
+                       {"noise_floor", noise_floor, kTrains, kTrains, kTrains},
+                       {"identical_inputs", identical_inputs, kTrains, kTrains, kTrains},
+                       {"non_finite_target", non_finite_target, kRefusesNonFinite, kRefusesNonFinite,
+                        kRefusesNonFinite},
+                       {"fewer_rows_than_basis", fewer_rows_than_basis, kTrains, kRefusesTooFewRows,
+                        kRefusesTooFewRows}};
 
 struct Param {
   Case data;
   SparseMethod method;
   bool normalize;
+  const Outcome& expected() const {
+    return method == SparseMethod::kNone ? data.none : method == SparseMethod::kSoD ? data.sod : data.vfe;
+  }
 };
 
 std::string param_name(const ::testing::TestParamInfo<Param>& p) {
   return std::string(p.param.data.name) + "_" + to_string(p.param.method) + (p.param.normalize ? "_normalized" : "_raw");
 }
+
+// gtest prints a parameter in the test's description (and ctest's name): its name, not its bytes.
+void PrintTo(const Param& p, std::ostream* os) { *os << param_name(::testing::TestParamInfo<Param>(p, 0)); }
 
 std::vector<Param> all_params() {
   std::vector<Param> out;
@@ -169,27 +217,64 @@ void expect_sane_predictions(const GpModel& model, const Eigen::MatrixXd& X) {
   }
 }
 
-// Trained hyperparameters stay within the targets' scale (hyper_box): sf2 and
-// vartheta^2 at most kMaxVarRatio times the largest squared (centered) target,
-// and, where the whole data set set the box (exact, VFE), at least kMinVarRatio
-// times the mean square: a 1e6 outlier, constant or noise-free targets do not
-// run them off to 1e20 or 1e-18.
-void expect_hyper_within_data_scale(const GpModel& model, const Data& d, const Param& p) {
+// Trained hyperparameters are inside hyper_box (train.hpp), which training
+// keeps in the normalized units it optimizes in: lengthscales / x_scale in
+// [e^-40, e^40]; sf2 and vartheta^2 in [kMinVarRatio, kMaxVarRatio] times
+// the mean square of the (normalized) targets, which in raw units is that of
+// the centered (normalize_targets) or raw targets, 1 when those are all zero.
+// SoD sets its box from the basis points' targets only: there, the upper bound
+// with the largest squared target. A 1e6 outlier, constant or noise-free
+// targets do not run them off to 1e20 or 1e-18.
+void expect_hyper_within_box(const GpModel& model, const Data& d, const Param& p) {
+  const double rel = 1e-9;  // exp/log round trips and the change of units
+  const Eigen::VectorXd& xs = model.meta().x_scale;
   for (int c = 0; c < model.num_outputs(); ++c) {
     SCOPED_TRACE("channel " + std::to_string(c));
+    const ChannelHyper& h = model.hyper(c);
+    for (Eigen::Index i = 0; i < h.lengthscales.size(); ++i) {
+      const double l = h.lengthscales[i] / xs[i];
+      EXPECT_GE(l, std::exp(-40.0) * (1 - rel)) << "input " << i;
+      EXPECT_LE(l, std::exp(40.0) * (1 + rel)) << "input " << i;
+    }
     const Eigen::VectorXd y = d.Y.col(c);
     const Eigen::ArrayXd centered = y.array() - (p.normalize ? y.mean() : 0.0);
     double largest = centered.square().maxCoeff(), mean_sq = centered.square().mean();
-    if (!(largest > 1e-300)) largest = mean_sq = 1.0;  // all-zero (centered) targets: unit scale
-    const ChannelHyper& h = model.hyper(c);
-    const double hi = kMaxVarRatio * largest * (1 + 1e-9);
-    EXPECT_LE(h.signal_var, hi);
-    EXPECT_LE(h.noise_var, hi);
-    if (p.method != SparseMethod::kSoD) {  // SoD sets its box from the subset's targets
-      const double lo = kMinVarRatio * mean_sq * (1 - 1e-6);
+    if (!(mean_sq > 1e-300)) largest = mean_sq = 1.0;  // all-zero (centered) targets: unit scale
+    if (p.method == SparseMethod::kSoD) {
+      const double hi = kMaxVarRatio * largest * (1 + rel);
+      EXPECT_LE(h.signal_var, hi);
+      EXPECT_LE(h.noise_var, hi);
+    } else {
+      const double lo = kMinVarRatio * mean_sq * (1 - rel), hi = kMaxVarRatio * mean_sq * (1 + rel);
       EXPECT_GE(h.signal_var, lo);
+      EXPECT_LE(h.signal_var, hi);
       EXPECT_GE(h.noise_var, lo);
+      EXPECT_LE(h.noise_var, hi);
     }
+  }
+}
+
+// Runs fit and holds the result to the case's expected outcome; on success,
+// check(model) tests the model further.
+template <class Check>
+void expect_outcome(const Data& d, const FitOptions& o, const Outcome& expected, Check check) {
+  try {
+    const GpModel model = fit(d.X, d.Y, o);
+    if (!expected.trains) {
+      ADD_FAILURE() << "trained, but should have refused with " << expected.message;
+      return;
+    }
+    check(model);
+  } catch (const peic::Error& e) {
+    if (expected.trains) {
+      ADD_FAILURE() << "refused (" << typeid(e).name() << "), but should have trained: " << e.what();
+      return;
+    }
+    EXPECT_TRUE(typeid(e) == *expected.error_type)
+        << "threw " << typeid(e).name() << ", expected " << expected.error_type->name() << ": " << e.what();
+    EXPECT_NE(std::string(e.what()).find(expected.message), std::string::npos)
+        << "message '" << e.what() << "' does not contain '" << expected.message << "'";
+    ::testing::Test::RecordProperty("refused", e.what());
   }
 }
 
@@ -206,17 +291,16 @@ FitOptions options(const Param& p) {
 
 class GpRobustness : public ::testing::TestWithParam<Param> {};
 
-TEST_P(GpRobustness, TrainsSanelyOrFailsClearly) {
+TEST_P(GpRobustness, TrainsSanelyOrRefusesAsExpected) {
   const Param& p = GetParam();
   const Data d = p.data.make();
-  try {
-    const GpModel model = fit(d.X, d.Y, options(p));
+  expect_outcome(d, options(p), p.expected(), [&](const GpModel& model) {
     for (int c = 0; c < model.num_outputs(); ++c)
       std::printf("channel %d: M %d, sf2 %.3g, noise %.3g, jitter %.3g, min lengthscale %.3g, max %.3g\n", c,
                   model.num_basis(c), model.hyper(c).signal_var, model.hyper(c).noise_var, model.channel(c).jitter,
                   model.hyper(c).lengthscales.minCoeff(), model.hyper(c).lengthscales.maxCoeff());
     expect_sane_hyper(model);
-    expect_hyper_within_data_scale(model, d, p);
+    expect_hyper_within_box(model, d, p);
     expect_sane_predictions(model, d.X);
     if (std::string(p.data.name) == "constant_targets") {  // the constant is what it learns
       GpWorkspace ws(model);
@@ -226,15 +310,13 @@ TEST_P(GpRobustness, TrainsSanelyOrFailsClearly) {
         for (int c = 0; c < model.num_outputs(); ++c) ASSERT_NEAR(mean[c], d.Y(r, c), 1e-3) << "row " << r;
       }
     }
-  } catch (const peic::Error& e) {
-    EXPECT_GT(std::string(e.what()).size(), 10u);
-    RecordProperty("refused", e.what());
-    std::printf("refused with: %s\n", e.what());
-  }
+  });
 }
 
 // The same data with given (not optimized) hyperparameters at the extremes:
-// a 1e-12 noise variance, and a signal variance tiny against the targets.
+// a 1e-12 noise variance, and a signal variance tiny against the targets. The
+// expected outcome is the case's (the refusals do not depend on optimizing);
+// a model keeps the hyperparameters it was given.
 TEST_P(GpRobustness, FixedExtremeHyperparameters) {
   const Param& p = GetParam();
   const Data d = p.data.make();
@@ -247,14 +329,15 @@ TEST_P(GpRobustness, FixedExtremeHyperparameters) {
     h.noise_var = noise_var;
     o.initial_hyper.assign(static_cast<std::size_t>(d.Y.cols()), h);
     SCOPED_TRACE("noise_var " + std::to_string(noise_var));
-    try {
-      const GpModel model = fit(d.X, d.Y, o);
+    expect_outcome(d, o, p.expected(), [&](const GpModel& model) {
       expect_sane_hyper(model);
+      for (int c = 0; c < model.num_outputs(); ++c) {
+        EXPECT_TRUE(model.hyper(c).lengthscales.isApprox(h.lengthscales, 1e-12)) << "channel " << c;
+        EXPECT_NEAR(model.hyper(c).signal_var, 1.0, 1e-12) << "channel " << c;
+        EXPECT_NEAR(model.hyper(c).noise_var / noise_var, 1.0, 1e-12) << "channel " << c;
+      }
       expect_sane_predictions(model, d.X);
-    } catch (const peic::Error& e) {
-      EXPECT_GT(std::string(e.what()).size(), 10u);
-      std::printf("refused with: %s\n", e.what());
-    }
+    });
   }
 }
 

@@ -2,7 +2,8 @@
 // lcmt_robot_command into the preallocated buffer and lcm::LCM::publish of the
 // bytes (LCM's udpm provider: header on the stack, sendmsg) are counted with
 // an interposed malloc family (test/support/alloc_counter.hpp), on this thread.
-// Skipped under AddressSanitizer, which owns malloc.
+// Skipped under AddressSanitizer, which owns malloc. On a UDP port of its own
+// (lcm_test_util.hpp), so parallel runs cannot collide.
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "lcm_test_util.hpp"
 #include "peic/lcmt_robot_command.hpp"
 
 namespace {
@@ -20,9 +22,10 @@ void ignore(const lcm_recv_buf_t*, const char*, void*) {}
 std::uint64_t allocations() { return peic::alloc_counter::thread_count(); }
 
 TEST(LcmPublish, CommandEncodeAndPublishDoNotAllocate) {
-  if (!peic::alloc_counter::available()) GTEST_SKIP() << "AddressSanitizer build: malloc is not interposable";
-  lcm::LCM lc("udpm://239.255.76.67:7693?ttl=0");
-  ASSERT_TRUE(lc.good()) << "LCM could not start (scripts/lcm-loopback)";
+  if (!peic::alloc_counter::available()) GTEST_SKIP() << "sanitizer build: malloc is not interposable";
+  const peic::test::PrivateUdpmUrl url;
+  lcm::LCM lc(url.url());
+  ASSERT_TRUE(lc.good()) << "LCM could not start on " << url.url() << " (scripts/lcm-loopback)";
   const std::string channel = "PEIC_TEST_COMMAND";
   peic::lcmt_robot_command cmd{};
   cmd.num_inputs = 2;

@@ -1,8 +1,10 @@
 // LCM's UDP multicast works on this machine (loopback route, ttl=0): a
 // message published is received and decodes. Fails with the fix if not.
+// On a port of its own (lcm_test_util.hpp), so parallel runs cannot collide.
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
+#include "lcm_test_util.hpp"
 #include "peic/lcm/codec.hpp"
 
 namespace {
@@ -21,8 +23,9 @@ void on_raw(const lcm::ReceiveBuffer* rbuf, const std::string&, Receiver* r) {
 }
 
 TEST(LcmTransport, LoopbackMulticastDeliversAState) {
-  lcm::LCM lc("udpm://239.255.76.67:7691?ttl=0");
-  ASSERT_TRUE(lc.good()) << "LCM could not start; as root: ip link set lo multicast on; "
+  const peic::test::PrivateUdpmUrl url;
+  lcm::LCM lc(url.url());
+  ASSERT_TRUE(lc.good()) << "LCM could not start on " << url.url() << "; as root: ip link set lo multicast on; "
                             "ip route add 224.0.0.0/4 dev lo (scripts/lcm-loopback does it)";
   Receiver r;
   lc.subscribeFunction("PEIC_TEST_STATE", &on_raw, &r);

@@ -8,6 +8,7 @@
 #include "peic/dynamics/physical_model.hpp"
 #include "peic/dynamics/urdf_loader.hpp"
 #include "peic/sim/mjcf_model.hpp"
+#include "temp_dir.hpp"
 
 namespace peic::sim {
 namespace {
@@ -21,12 +22,6 @@ std::string read(const std::string& path) {
 
 class TempDir : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("peic_mjcf_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
   std::string write(const std::string& name, const std::string& text) {
     const std::string path = (dir_ / name).string();
     std::ofstream(path) << text;
@@ -40,7 +35,8 @@ class TempDir : public ::testing::Test {
     if (at != std::string::npos) text.replace(at, from.size(), to);
     return write("broken.xml", text);
   }
-  std::filesystem::path dir_;
+  peic::test::ScopedTempDir tmp_{"peic_mjcf_test"};
+  const std::filesystem::path& dir_ = tmp_.path();
 };
 
 void expect_file_error(const std::function<void()>& f, const std::string& file, const std::string& problem) {

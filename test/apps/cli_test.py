@@ -1,0 +1,334 @@
+#!/usr/bin/python3
+"""The programs' command lines (CLI11), their JSON files (nlohmann-json), the
+readiness file and the end of a run (ctest label integration).
+
+Run one case: cli_test.py --bin BUILD/apps --repo SRC Case.test_name
+"""
+
+import argparse
+import json
+import os
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ARGS = None
+END_OF_RUN = "the plant ended the run"
+
+
+def tool(name):
+    return os.path.join(ARGS.bin, name)
+
+
+def config(name):
+    return os.path.join(ARGS.repo, "configs", name)
+
+
+GROUP = "239.255.76.67"
+
+
+def free_port():
+    """A UDP port for a private LCM URL (parallel tests never cross-talk)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("", 0))
+        return s.getsockname()[1]
+
+
+def lcm_url(port):
+    return f"udpm://{GROUP}:{port}?ttl=0&recv_buf_size=2097152"
+
+
+def start_logger(port, path, timeout=20.0):
+    """lcm-logger on the port, returned once it has recorded a probe (an LCM small
+    message packed by hand)."""
+    logger = subprocess.Popen(["lcm-logger", f"--lcm-url={lcm_url(port)}", "--flush-interval=10", "-f", path],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + timeout
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+        seq = 0
+        while time.monotonic() < deadline:
+            s.sendto(struct.pack(">II", 0x4C433032, seq) + b"PEIC_PROBE\0", (GROUP, port))
+            seq += 1
+            time.sleep(0.02)
+            if os.path.exists(path) and os.path.getsize(path) > 0:
+                return logger
+            if logger.poll() is not None:
+                break
+    stop(logger)
+    raise AssertionError(f"lcm-logger recorded nothing on port {port}")
+
+
+def strict_json(text):
+    """json.loads that refuses NaN and Infinity (not JSON)."""
+    return json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
+
+
+def read_strict(path):
+    with open(path) as f:
+        return strict_json(f.read())
+
+
+def wait_for_file(path, proc, timeout=30.0):
+    """Waits until path exists (a --ready-file); fails when proc exits first."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if os.path.exists(path):
+            return
+        if proc.poll() is not None:
+            raise AssertionError(f"{proc.args[0]} exited with {proc.returncode} before writing {path}")
+        time.sleep(0.01)
+    raise AssertionError(f"{path} did not appear within {timeout:g} s")
+
+
+def stop(proc, timeout=10):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def lockstep_run(tmp, cfg, duration, log=False, controller_args=(), plant_args=()):
+    """Controller (--trigger state) and plant (--lockstep) on a private URL, the controller
+    waited for through its --ready-file; with log, lcm-logger records to tmp/log.lcm.
+    Returns (plant rc, controller rc, files)."""
+    port = free_port()
+    url = lcm_url(port)
+    files = {k: os.path.join(tmp, k) for k in ("ctl.json", "plant.json", "ctl.ready", "log.lcm", "ctl.err",
+                                                "plant.err")}
+    logger = None
+    if log:
+        logger = start_logger(port, files["log.lcm"])
+    try:
+        with open(files["ctl.err"], "w") as cerr, open(files["plant.err"], "w") as perr:
+            ctl = subprocess.Popen([tool("peic_controller"), "--config", cfg, "--lcm-url", url, "--trigger", "state",
+                                    "--realtime", "ignore", "--repo", ARGS.repo, "--results", files["ctl.json"],
+                                    "--ready-file", files["ctl.ready"]] + list(controller_args),
+                                   stdout=cerr, stderr=cerr)
+            try:
+                wait_for_file(files["ctl.ready"], ctl)
+                plant_rc = subprocess.run([tool("peic_plant"), "--config", cfg, "--lcm-url", url, "--lockstep",
+                                           "--duration", str(duration), "--repo", ARGS.repo,
+                                           "--summary", files["plant.json"]] + list(plant_args),
+                                          stdout=perr, stderr=perr, timeout=120).returncode
+                ctl_rc = ctl.wait(timeout=10)
+            finally:
+                stop(ctl)
+    finally:
+        if logger is not None:
+            time.sleep(0.1)
+            logger.send_signal(signal.SIGINT)
+            logger.wait(timeout=10)
+    return plant_rc, ctl_rc, files
+
+
+def text(path):
+    with open(path) as f:
+        return f.read()
+
+
+class LcmLog(unittest.TestCase):
+    def test_summary_flag_before_or_after_the_log(self):
+        """--summary is a flag: before or after LOGFILE, the same summary."""
+        with tempfile.TemporaryDirectory() as tmp:
+            plant_rc, ctl_rc, files = lockstep_run(tmp, config("furuta_eic_physical.yaml"), 0.2, log=True)
+            self.assertEqual(plant_rc, 0, text(files["plant.err"]))
+            before = subprocess.run([tool("peic_lcm_log"), "--summary", files["log.lcm"]], capture_output=True,
+                                    text=True, timeout=30)
+            after = subprocess.run([tool("peic_lcm_log"), files["log.lcm"], "--summary"], capture_output=True,
+                                   text=True, timeout=30)
+            self.assertEqual(before.returncode, 0, before.stderr)
+            self.assertEqual(after.returncode, 0, after.stderr)
+            self.assertIn("PEIC_STATE", before.stdout)
+            self.assertEqual(before.stdout, after.stdout)
+
+
+def programs(tmp):
+    """Each program with arguments it would accept as far as the parser goes."""
+    cfg = config("furuta_eic_physical.yaml")
+    urdf = os.path.join(ARGS.repo, "models", "leg", "leg.urdf")
+    log = os.path.join(tmp, "none.lcm")
+    return {
+        "peic_gp": (["train", "--data", "a.csv", "--x", "a", "--y", "b", "--out", os.path.join(tmp, "m.gpm")],
+                    "--seed", "2"),
+        "peic_closed_loop": ([cfg], "--duration", "1"),
+        "peic_model_info": (["--urdf", urdf], "--tolerance", "0.1"),
+        "peic_plant": (["--config", cfg], "--duration", "1"),
+        "peic_controller": (["--config", cfg], "--grace-s", "1"),
+        "peic_learn": (["--config", config("furuta_eic_gp_n1.yaml")], "--seed", "2"),
+        "peic_lcm_log": ([log], "--channel", "PEIC_STATE"),
+        "peic_lcm_inject": (["--channel", "PEIC_STATE", "--kind", "garbage"], "--count", "1"),
+        "peic_lcm_fault_proxy": (["--plant-url", "udpm://239.255.76.67:7601?ttl=0",
+                                  "--controller-url", "udpm://239.255.76.67:7602?ttl=0"], "--drop", "0.1"),
+    }
+
+
+class Usage(unittest.TestCase):
+    def run_usage(self, name, args):
+        r = subprocess.run([tool(name)] + args, capture_output=True, text=True, timeout=60)
+        lines = r.stderr.splitlines()
+        self.assertEqual(r.returncode, 2, f"{name} {args}: {r.stderr}")
+        self.assertEqual(len(lines), 1, f"{name} {args}: {r.stderr}")
+        self.assertTrue(lines[0].startswith(name), lines[0])
+        self.assertTrue(lines[0].endswith("(see --help)"), lines[0])
+        return lines[0]
+
+    def test_repeated_single_value_option_is_refused(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, (args, option, value) in programs(tmp).items():
+                with self.subTest(program=name):
+                    line = self.run_usage(name, args + [option, value, option, value])
+                    self.assertIn(option, line)
+                    self.assertIn("given 2 times", line)
+
+    def test_unknown_option_is_refused(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, (args, _, _) in programs(tmp).items():
+                with self.subTest(program=name):
+                    sub = ["train"] if name == "peic_gp" else []
+                    line = self.run_usage(name, sub + ["--no-such-option", "1"])
+                    self.assertIn("unknown option --no-such-option", line)
+
+    def test_help_exits_0_on_stdout(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for name in programs(tmp):
+                with self.subTest(program=name):
+                    r = subprocess.run([tool(name), "--help"], capture_output=True, text=True, timeout=30)
+                    self.assertEqual(r.returncode, 0, r.stderr)
+                    self.assertEqual(r.stderr, "")
+                    self.assertIn("sage", r.stdout)
+                    self.assertIn("xit status", r.stdout)
+                    if name in ("peic_plant", "peic_controller", "peic_lcm_fault_proxy"):
+                        self.assertIn("--ready-file", r.stdout)
+
+    def test_excluded_and_checked_values_are_usage_errors(self):
+        cfg = config("furuta_eic_physical.yaml")
+        for name, args, expect in (
+                ("peic_plant", ["--config", cfg, "--lockstep", "--realtime"], "excludes"),
+                ("peic_plant", ["--config", cfg, "--stall-ms", "0"], "--stall-ms"),
+                ("peic_controller", ["--config", cfg, "--progress-s", "-1"], "--progress-s"),
+                ("peic_controller", ["--config", cfg, "--trigger", "sometimes"], "--trigger"),
+                ("peic_learn", ["--config", cfg, "--duration", "nan"], "--duration"),
+                ("peic_lcm_fault_proxy", ["--plant-url", "a", "--controller-url", "b", "--drop", "1.5"], "--drop"),
+                ("peic_closed_loop", [cfg, "--stall", "1,x,2"], "--stall expects T,HOLD,ZERO")):
+            with self.subTest(program=name, args=args):
+                self.assertIn(expect, self.run_usage(name, args))
+
+
+class Json(unittest.TestCase):
+    def test_quote_and_backslash_in_the_config_name_round_trip(self):
+        """A config named q"uote\\back: --results and --summary are strict JSON, the name exact."""
+        name = 'q"uote\\back'
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = os.path.join(tmp, "quoted.yaml")
+            with open(config("furuta_eic_physical.yaml")) as f:
+                lines = f.read().splitlines(keepends=True)
+            with open(cfg, "w") as f:
+                for line in lines:
+                    f.write("name: 'q\"uote\\back'\n" if line.startswith("name:") else line)
+            plant_rc, ctl_rc, files = lockstep_run(tmp, cfg, 0.5)
+            self.assertEqual(plant_rc, 0, text(files["plant.err"]))
+            self.assertEqual(ctl_rc, 0, text(files["ctl.err"]))
+            c, p = read_strict(files["ctl.json"]), read_strict(files["plant.json"])
+            self.assertEqual(c["config"], name)
+            self.assertEqual(c["exit_reason"], END_OF_RUN)
+            self.assertEqual(p["periods"], 200)
+            self.assertFalse(p["diverged"])
+            self.assertEqual(p["diverge_time_s"], -1)
+
+    def test_no_state_gives_strict_json_with_nulls(self):
+        """A controller that never gets a state, a plant that never gets a command: strict JSON,
+        null for the statistics of what never happened."""
+        with tempfile.TemporaryDirectory() as tmp:
+            results, summary = os.path.join(tmp, "ctl.json"), os.path.join(tmp, "plant.json")
+            r = subprocess.run([tool("peic_controller"), "--config", config("furuta_eic_physical.yaml"),
+                                "--lcm-url", lcm_url(free_port()), "--realtime", "ignore", "--wait-first-s", "0.3",
+                                "--results", results], capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 3, r.stderr)
+            c = read_strict(results)
+            self.assertIn("no state", c["exit_reason"])
+            for key in ("step_us", "state_age_us"):
+                self.assertEqual(c[key]["count"], 0)
+                self.assertEqual({k: c[key][k] for k in ("mean", "p50", "p99", "p999", "max")},
+                                 dict.fromkeys(("mean", "p50", "p99", "p999", "max")), key)
+            self.assertGreater(c["wake_latency_us"]["count"], 0)
+            r = subprocess.run([tool("peic_plant"), "--config", config("furuta_eic_physical.yaml"),
+                                "--lcm-url", lcm_url(free_port()), "--lockstep", "--duration", "5",
+                                "--watchdog-ms", "50", "--exit-after-silence", "0.3", "--summary", summary],
+                               capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 3, r.stderr)
+            s = read_strict(summary)
+            self.assertEqual(s["round_trip_us"]["count"], 0)
+            self.assertIsNone(s["round_trip_us"]["p50"])
+            self.assertEqual(s["exit_code"], 3)
+
+    def test_fault_proxy_ready_file_and_summary(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            ready, summary = os.path.join(tmp, "proxy.ready"), os.path.join(tmp, "proxy.json")
+            proxy = subprocess.Popen([tool("peic_lcm_fault_proxy"), "--plant-url", lcm_url(free_port()),
+                                      "--controller-url", lcm_url(free_port()), "--ready-file", ready,
+                                      "--summary", summary], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            try:
+                wait_for_file(ready, proxy)
+                self.assertEqual(read_strict(ready), {"program": "peic_lcm_fault_proxy", "pid": proxy.pid})
+                self.assertFalse(os.path.exists(ready + ".tmp"))
+            finally:
+                rc = stop(proxy)
+            self.assertEqual(rc, 0, proxy.stderr.read())
+            s = read_strict(summary)
+            self.assertEqual(s["state"]["channel"], "PEIC_STATE")
+            self.assertEqual(s["command"]["received"], 0)
+
+
+class EndOfRun(unittest.TestCase):
+    def test_controller_exits_with_the_plant(self):
+        """Real time, 2 s: the plant's end of run is not a dead peer; the controller exits 0 by
+        itself, with the end-of-run reason, soon after the plant."""
+        url = lcm_url(free_port())
+        cfg = config("furuta_eic_physical.yaml")
+        with tempfile.TemporaryDirectory() as tmp:
+            f = {k: os.path.join(tmp, k) for k in ("ctl.json", "ctl.ready", "plant.ready", "truth.csv", "plant.json",
+                                                   "ctl.err", "plant.err")}
+            with open(f["ctl.err"], "w") as cerr, open(f["plant.err"], "w") as perr:
+                ctl = subprocess.Popen([tool("peic_controller"), "--config", cfg, "--lcm-url", url,
+                                        "--trigger", "clock", "--realtime", "ignore", "--results", f["ctl.json"],
+                                        "--ready-file", f["ctl.ready"]], stdout=cerr, stderr=cerr)
+                try:
+                    wait_for_file(f["ctl.ready"], ctl)
+                    self.assertEqual(read_strict(f["ctl.ready"]), {"program": "peic_controller", "pid": ctl.pid})
+                    plant = subprocess.Popen([tool("peic_plant"), "--config", cfg, "--lcm-url", url, "--realtime",
+                                              "--duration", "2", "--ready-file", f["plant.ready"],
+                                              "--truth-csv", f["truth.csv"], "--summary", f["plant.json"]],
+                                             stdout=perr, stderr=perr)
+                    plant_rc = plant.wait(timeout=60)
+                    try:
+                        ctl_rc = ctl.wait(timeout=2.0)
+                    except subprocess.TimeoutExpired:
+                        self.fail("the controller did not exit within 2 s of the plant")
+                finally:
+                    stop(ctl)
+            self.assertEqual(plant_rc, 0, text(f["plant.err"]))
+            self.assertEqual(read_strict(f["plant.ready"]), {"program": "peic_plant", "pid": plant.pid})
+            self.assertEqual(ctl_rc, 0, text(f["ctl.err"]))
+            c = read_strict(f["ctl.json"])
+            self.assertEqual(c["exit_code"], 0)
+            self.assertEqual(c["exit_reason"], END_OF_RUN)
+            self.assertGreater(c["steps"], 0.9 * 2 * 400)
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--bin", required=True)
+    ap.add_argument("--repo", required=True)
+    ARGS, rest = ap.parse_known_args()
+    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
