@@ -22,6 +22,8 @@ set(_peic_proc_tests
   FaultProxy.test_duplicates_and_reordering_are_ignored
   FaultProxy.test_delay_of_4_periods_trips_the_stale_state_reaction
   FaultProxy.test_flipped_bits_are_dropped_or_range_checked
+  Runner.test_results_are_strict_json_for_any_config_name
+  Runner.test_undefined_statistics_are_null
   Launcher.test_controller_failing_at_start_leaves_no_process
   Launcher.test_missing_config_leaves_no_process
   Launcher.test_ctrl_c_tears_down_every_child

@@ -455,6 +455,44 @@ class FaultProxy(unittest.TestCase):
                            + p["commands"]["malformed"] + p["commands"]["non_finite"], 0)
 
 
+class Runner(unittest.TestCase):
+    """peic_experiment run: results.json and every summary are strict JSON (no NaN), for any
+    config file name and for a run whose statistics are undefined (null)."""
+
+    def run_experiment(self, tmp, cfg, *args):
+        env = dict(os.environ, PEIC_BIN_DIR=ARGS.bin)
+        r = subprocess.run(["/usr/bin/python3", os.path.join(ARGS.repo, "apps", "peic_experiment"), "run", cfg,
+                            "--out", os.path.join(tmp, "out")] + list(args), env=env, capture_output=True, text=True,
+                           timeout=120)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        loaded = {}
+        for f in sorted(os.listdir(os.path.join(tmp, "out"))):
+            if f.endswith(".json"):
+                with open(os.path.join(tmp, "out", f)) as h:
+                    loaded[f] = json.loads(h.read(), parse_constant=refuse_constant)
+        return loaded
+
+    def test_results_are_strict_json_for_any_config_name(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = os.path.join(tmp, 'q"uote\\back.yaml')
+            with open(config("furuta_eic_physical.yaml")) as f, open(cfg, "w") as g:
+                g.write(f.read())
+            out = self.run_experiment(tmp, cfg, "--duration", "0.5")
+            self.assertEqual(set(out), {"results.json", 'q"uote\\back.controller.json', 'q"uote\\back.plant.json'})
+            run = out["results.json"]["runs"][0]
+            self.assertEqual(run["config"], os.path.realpath(cfg))
+            self.assertTrue(all(math.isfinite(x) for x in run["e_abs_mean"]))
+
+    def test_undefined_statistics_are_null(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = self.run_experiment(tmp, config("furuta_eic_physical.yaml"), "--duration", "0", "--name", "empty")
+            run = out["results.json"]["runs"][0]
+            self.assertEqual(run["samples"], 0)
+            self.assertEqual(run["e_abs_mean"], [None, None])
+            self.assertIsNone(run["step_us"]["p50"])
+            self.assertEqual(out["empty.controller.json"]["steps"], 0)
+
+
 class Launcher(unittest.TestCase):
     """peic.launch (through peic_experiment run): no peic process or lcm-logger outlives a run."""
 

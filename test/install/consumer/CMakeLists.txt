@@ -5,13 +5,15 @@ find_package(peic 0.1 REQUIRED)
 add_executable(firmware_demo firmware_demo.cpp)
 target_link_libraries(firmware_demo PRIVATE peic::peic)
 
-# Every installed public header compiles on its own with the target that owns it
-# (core: peic::peic; sim/: peic::sim; lcm/: peic::lcm; experiment/: peic::experiment;
-# the generated LCM types: peic::lcm_types), so the package is complete.
+# Every installed public header compiles in an outside project with the target that owns
+# it (core: peic::peic; sim/: peic::sim; lcm/: peic::lcm; experiment/: peic::experiment;
+# the generated LCM types: peic::lcm_types): one translation unit per target includes all
+# of that target's headers, so the package is complete.
 file(GLOB_RECURSE _peic_headers RELATIVE ${peic_INCLUDE_DIR} ${peic_INCLUDE_DIR}/peic/*.hpp)
 if(NOT _peic_headers)
   message(FATAL_ERROR "no headers under ${peic_INCLUDE_DIR}/peic")
 endif()
+set(_targets)
 foreach(_h ${_peic_headers})
   if(_h MATCHES "^peic/lcm_types/(.*)$")
     set(_target peic::lcm_types)
@@ -23,17 +25,16 @@ foreach(_h ${_peic_headers})
     set(_target peic::peic)
     set(_include ${_h})
   endif()
-  string(MAKE_C_IDENTIFIER "${_h}" _id)
-  set(_src ${CMAKE_CURRENT_BINARY_DIR}/headers/${_id}.cpp)
-  file(WRITE ${_src}.in "#include <${_include}>\n")
-  configure_file(${_src}.in ${_src} COPYONLY)
   string(MAKE_C_IDENTIFIER "${_target}" _tid)
-  list(APPEND _sources_${_tid} ${_src})
+  string(APPEND _text_${_tid} "#include <${_include}>\n")
   list(APPEND _targets ${_target})
 endforeach()
 list(REMOVE_DUPLICATES _targets)
 foreach(_target ${_targets})
   string(MAKE_C_IDENTIFIER "${_target}" _tid)
-  add_library(headers_${_tid} OBJECT ${_sources_${_tid}})
+  set(_src ${CMAKE_CURRENT_BINARY_DIR}/headers_${_tid}.cpp)
+  file(WRITE ${_src}.in "${_text_${_tid}}")
+  configure_file(${_src}.in ${_src} COPYONLY)
+  add_library(headers_${_tid} OBJECT ${_src})
   target_link_libraries(headers_${_tid} PRIVATE ${_target})
 endforeach()
