@@ -49,13 +49,10 @@ excitation:
   # fails at 1.3 s, x0.3 at 3.5 s, hip-only x0.3 at 24 s, yaw-only x0.5 at 3.5 s;
   # x0.2, x0.15, x0.1 and yaw-only x0.3 run the whole 30 s (measured). Used:
   # the original sum-of-sines x0.15 (peaks ~0.1 / 0.18 N m).
-  # STATUS (measured, 30 s, BEM without deadline, after 2 s): NOT ROBUST.
-  #   peic_learn --seed 1: GP-PEIC bounded, |e1| 0.020 +- 0.013 (max 0.052),
-  #     |e2| 0.050 +- 0.036 (max 0.147) rad, max |q3| 0.10, 41 BEM failures;
-  #     GP-EIC leaves the hip range at 0.81 s.
-  #   --seed 2 / 3: GP-PEIC leaves the top joint's range at 2.2 / 1.2 s.
-  #   Models from the x0.1 / x0.2 / yaw-only x0.3 collections: GP-PEIC fails
-  #   at 0.6-4.5 s. So no leg GP test exists yet (see the engineer's report).
+  # The model trained from this collection serves the GP-PEIC
+  # (configs/leg_peic_gp.yaml; ctest LegGp.* trains and runs it for seeds 1 and 2)
+  # and this plain EIC, which leaves the joint range within the first second
+  # (Fig. 4(c)/(e): p_a2 uncontrolled).
   mode: closed_loop
   stabilizer: configs/leg_peic_physical.yaml
   duration_s: 30

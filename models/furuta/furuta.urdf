@@ -11,7 +11,7 @@
   With the arm along +x and both axes as above, D12 = -mp*Lr*lp*cos(theta2) < 0 at upright:
   the same sign as the paper's nominal S^n1 (D12 = -0.02 c2), i.e. Quanser's workbook convention.
 
-  Sources (see /work/shared/reference/robot-parameters.md and models/README.md):
+  Sources (models/README.md):
     [SRV02]  Quanser config_srv02.m (2010);  [ROTPEN] Quanser Rotary Pendulum workbook values;
     [MECA482] CSU Chico MECA 482 course file (arm mass and COM).
 

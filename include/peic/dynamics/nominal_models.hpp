@@ -1,4 +1,4 @@
-// The paper's nominal models S^n (Sec. III, eq. (8)) for the two robots of
+// The paper's nominal models S^n (Sec. III, eq. (15)) for the two robots of
 // Sec. V, exactly as printed. The GP models learn the difference to the plant.
 //   Furuta (voltage units):  S^n1: D = 1/100 [[5, -2 c2], [-2 c2, 2]],  H = [0, -s2]
 //                            S^n2: D = 1/100 [[2, 1], [1, 2]],          H = 0

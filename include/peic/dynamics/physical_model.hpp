@@ -34,8 +34,8 @@ struct DriveParameters {
   double damping = 0.0;   ///< drive viscous damping on top of the URDF joint damping [N m s/rad]
 };
 
-/// Quanser SRV02 (high gear) catalog values, Quanser config_srv02.m (2010);
-/// see /work/shared/reference/robot-parameters.md and models/README.md.
+/// Quanser SRV02 (high gear) catalog values, Quanser config_srv02.m (2010)
+/// (models/README.md).
 namespace furuta_catalog {
 inline constexpr double kRm = 2.6;          ///< armature resistance [ohm]
 inline constexpr double kKt = 7.68e-3;      ///< motor torque constant [N m/A]

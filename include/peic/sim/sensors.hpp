@@ -1,7 +1,7 @@
 // Sensor model between the plant and a controller: what a real robot gets.
 //  * encoder quantization: q_meas = round((q + noise) / delta) delta,
-//    delta = 2 pi / counts_per_rev (Furuta: 4096 counts/rev, Quanser; leg:
-//    4096 chosen, a 1024-line quadrature encoder); counts 0 = not quantized;
+//    delta = 2 pi / counts_per_rev (Furuta: 4096 counts/rev, Quanser; the
+//    leg's configs: 16384, a 14-bit encoder); counts 0 = not quantized;
 //  * velocity: a filtered difference of the quantized angles, the discrete
 //    form of Quanser's derivative filter w s / (s + w), w = 2 pi f_c:
 //      v_k = a v_{k-1} + (1 - a)(q_k - q_{k-1}) / dt,  a = exp(-w dt);
