@@ -207,9 +207,10 @@ int main(int argc, char** argv) {
       }
       return false;
     };
-    // Watchdog trips, on this process's clock: the first one's time after the last command.
+    // Watchdog trips, on this process's clock: the first and the last one's time after the
+    // last command (a trip at the start, before the controller's first command, is the first).
     std::int64_t watchdog_trips = 0;
-    double first_trip_t = -1.0, first_trip_after_ms = -1.0;
+    double first_trip_t = -1.0, first_trip_after_ms = -1.0, last_trip_t = -1.0, last_trip_after_ms = -1.0;
     std::int64_t period_now = 0;  // the period being simulated (for the trip's plant time)
     auto watchdog = [&]() -> bool {
       const std::int64_t silent_ns = peic::rt::monotonic_ns() - last_cmd_ns;
@@ -220,6 +221,8 @@ int main(int argc, char** argv) {
             first_trip_t = period_now * T;
             first_trip_after_ms = silent_ns * 1e-6;
           }
+          last_trip_t = period_now * T;
+          last_trip_after_ms = silent_ns * 1e-6;
         }
         u.setZero();
         status |= peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT;
@@ -378,7 +381,10 @@ int main(int argc, char** argv) {
       j["watchdog_periods"] = watchdog_periods;
       j["watchdog"] = {{"timeout_ms", watchdog_s * 1e3}, {"trips", watchdog_trips}};
       if (watchdog_trips > 0)
+      {
         j["watchdog"]["first_trip"] = {{"t_s", first_trip_t}, {"after_last_command_ms", first_trip_after_ms}};
+        j["watchdog"]["last_trip"] = {{"t_s", last_trip_t}, {"after_last_command_ms", last_trip_after_ms}};
+      }
       j["commands"] = {{"malformed", c.malformed.load()},     {"non_finite", c.non_finite.load()},
                        {"other_sender", c.other_sender.load()}, {"out_of_order", c.out_of_order.load()},
                        {"resyncs", c.resyncs.load()}};

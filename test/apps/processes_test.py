@@ -292,10 +292,11 @@ class Faults(unittest.TestCase):
             plant_rc, _ = run.finish(stop_controller=False)
             self.assertEqual(plant_rc, 0, run.text("plant.err"))
             p = run.json("plant.json")
-            # On the plant's own clock: from the last command's arrival to the first period of zero input.
-            trip = p["watchdog"]["first_trip"]
+            # On the plant's own clock: from the last command's arrival to the period of zero input
+            # (the last trip: the first may be at the start, before the controller's first command).
+            trip = p["watchdog"]["last_trip"]
             print(f"watchdog zeroed the input {trip['after_last_command_ms']:.2f} ms after the last command "
-                  f"(timeout 20 ms + 1 physics step)")
+                  f"(timeout 20 ms + 1 physics step), at t = {trip['t_s']:.3f} s; {p['watchdog']['trips']} trips")
             self.assertGreaterEqual(trip["after_last_command_ms"], 20.0)
             # + one period, + the plant's stall threshold (10 ms): a shorter descheduling of the
             # plant itself is not a host stall and delays its watchdog check
@@ -304,13 +305,14 @@ class Faults(unittest.TestCase):
             zeroed = [r for r in truth if int(r["status"]) & 1]
             self.assertTrue(zeroed, "the plant never flagged its watchdog")
             self.assertTrue(all(float(r["u1"]) == 0.0 for r in zeroed))
+            self.assertTrue(all(int(r["status"]) & 1 for r in truth if float(r["t"]) > trip["t_s"] + 0.003),
+                            "the input came back after the controller was killed")
             self.assertGreater(p["watchdog_periods"], 0)
-            # the recorded traffic agrees: flagged states only after the last command
+            # the recorded traffic agrees: the last trip follows every recorded command's state
             events = decode_log(run.files["log.lcm"])
-            flagged = [int(e["sequence"]) for e in events if e["type"] == "state" and int(e["mode_or_status"]) & 1]
             answered = [int(e["sequence"]) for e in events if e["type"] == "command"]
-            if flagged and answered:
-                self.assertGreater(min(flagged), max(answered))
+            if answered:
+                self.assertGreater(trip["t_s"], max(answered) / 400.0)
 
     def test_garbage_on_both_channels_is_dropped_and_counted(self):
         with tempfile.TemporaryDirectory() as tmp:
