@@ -174,7 +174,6 @@ int main(int argc, char** argv) {
 
     peic::lcm::Node node(url);
     peic::lcm::StateListener states(node, state_ch, N, plant_id);
-    node.start();
 
     std::FILE* csv = nullptr;
     std::string csv_path, csv_tmp;
@@ -285,6 +284,9 @@ int main(int argc, char** argv) {
       node.stop();
       return 1;
     }
+    // The receive thread starts after configure_realtime and so inherits its SCHED_FIFO
+    // priority: states must not wait behind ordinary processes on their way to the loop.
+    node.start();
     std::fprintf(stderr, "peic_controller: %s, law %s, model %s, %.0f Hz, trigger %s\n", cfg.name.c_str(),
                  peic::to_string(cfg.law), stack.model->name().c_str(), cfg.rate_hz, trigger.c_str());
     if (!ready_file.empty()) {

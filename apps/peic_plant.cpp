@@ -142,7 +142,6 @@ int main(int argc, char** argv) {
 
     peic::lcm::Node node(url);
     peic::lcm::CommandListener commands(node, cmd_ch, n, controller_id);
-    node.start();
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
 
@@ -239,6 +238,10 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "peic_plant: %s\n", rs.message.c_str());
       if (!rs.ok) return 1;
     }
+    // After configure_realtime: the receive thread inherits its SCHED_FIFO priority, so
+    // commands do not wait behind ordinary processes (measured: round trip p99 6.8 ms and
+    // the leg falling with two busy loops beside a run while the receive thread was SCHED_OTHER).
+    node.start();
     std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
                  cfg.robot.c_str(), realtime ? "realtime" : "lockstep", N, cfg.rate_hz, substeps, plant.timestep(),
                  static_cast<long long>(periods));
