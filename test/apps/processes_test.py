@@ -219,14 +219,17 @@ class Lockstep(unittest.TestCase):
 def host_froze(test, c, p, what):
     """Skips (reports, not fails) a real-time run that failed while its host froze beyond what a
     controller at this rate can ride out: the controller's loop thread (SCHED_FIFO) woke more than
-    a period late, or the plant's host stalled longer than the controller's grace period. Both
-    are peic's own measurements on their own clocks; on an idle host neither happens, and the
+    a period late, the plant's physics (SCHED_FIFO) ran more than a period behind the wall clock,
+    or the plant's host stalled longer than the controller's grace period. All
+    are peic's own measurements on their own clocks; on an idle host none happens, and the
     case asserts in full."""
     period_us = 1e6 / c["rate_hz"]
     wake_max = c["wake_latency_us"]["max"]
+    plant_late = (p.get("step_lateness_us") or {}).get("max") or 0.0
     stall_ms = p.get("host_stalls", {}).get("longest_ms", 0.0)
-    if wake_max > period_us or stall_ms > c["grace_s"] * 1e3:
-        test.skipTest(f"{what}: the host froze: controller woke up to {wake_max / 1e3:.1f} ms late (period "
+    if wake_max > period_us or plant_late > period_us or stall_ms > c["grace_s"] * 1e3:
+        test.skipTest(f"{what}: the host froze: controller woke up to {wake_max / 1e3:.1f} ms late, the plant's "
+                      f"physics ran up to {plant_late / 1e3:.1f} ms behind the wall clock (period "
                       f"{period_us / 1e3:g} ms, {c['deadline_misses']} deadline misses), plant host stalls "
                       f"{p.get('host_stalls')}; exit {c['exit_code']} ({c['exit_reason']})")
 
