@@ -49,18 +49,32 @@ if(PEIC_MARCH_NATIVE)
   add_compile_options(-march=native)
 endif()
 
+# ---- peic::core: errors, the robot description, the shared run settings of an
+# experiment file, the real-time helpers (rt/). Both processes of a run link it
+# (Eigen, yaml-cpp and threads only; no Ceres, no MuJoCo, no LCM). ----
+file(GLOB PEIC_BASE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/rt/*.cpp)
+add_library(peic_core STATIC ${PEIC_BASE_SOURCES})
+add_library(peic::core ALIAS peic_core)
+set_target_properties(peic_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
+target_include_directories(peic_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(peic_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE yaml-cpp)
+target_compile_definitions(peic_core PUBLIC PEIC_VERSION="${PROJECT_VERSION}")
+
 # ---- core library peic::peic: gp/, dynamics/, control/, rt/ (no MuJoCo, no LCM) ----
 file(GLOB PEIC_CORE_SOURCES CONFIGURE_DEPENDS
-  src/core/*.cpp src/dynamics/*.cpp src/gp/*.cpp src/control/*.cpp src/rt/*.cpp)
+  src/dynamics/*.cpp src/gp/*.cpp src/control/*.cpp)
 add_library(peic STATIC ${PEIC_CORE_SOURCES})
 add_library(peic::peic ALIAS peic)
 set_target_properties(peic PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME peic)
 target_include_directories(peic PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(peic PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
+target_include_directories(peic PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(peic PUBLIC peic_core Eigen3::Eigen Ceres::ceres Threads::Threads
                            PRIVATE ${PEIC_URDFDOM_TARGETS} yaml-cpp)
-target_compile_definitions(peic PUBLIC PEIC_VERSION="${PROJECT_VERSION}")
 
 # ---- LCM message types (generated with lcm-gen into the build tree) ----
 add_subdirectory(lcm_types)
@@ -74,7 +88,10 @@ if(PEIC_BUILD_APPS)
   target_include_directories(peic_sim PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(peic_sim PUBLIC Eigen3::Eigen mujoco::mujoco)
+  target_include_directories(peic_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  # core: the robot description and the run settings (sim/plant_setup.hpp); the
+  # rigid-body chain of dynamics/rigid_body.hpp is header-only (Eigen).
+  target_link_libraries(peic_sim PUBLIC peic_core Eigen3::Eigen mujoco::mujoco PRIVATE yaml-cpp)
 
   # ---- peic::experiment: in-process closed loop (controller + MuJoCo plant + sensors) ----
   # Sits above control/ and sim/ so that neither includes the other.
@@ -85,7 +102,8 @@ if(PEIC_BUILD_APPS)
   target_include_directories(peic_experiment_lib PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(peic_experiment_lib PUBLIC peic::peic peic::sim)
+  target_include_directories(peic_experiment_lib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(peic_experiment_lib PUBLIC peic::peic peic::sim PRIVATE yaml-cpp)
 
   # ---- peic::lcm: LCM glue (message conversion, transport) ----
   file(GLOB PEIC_LCM_SOURCES CONFIGURE_DEPENDS src/lcm/*.cpp)
@@ -116,7 +134,7 @@ endif()
 # ---- install: headers, library, generated LCM headers, apps, models, configs, peicConfig.cmake ----
 include(CMakePackageConfigHelpers)
 install(DIRECTORY include/peic DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS peic EXPORT peicTargets
+install(TARGETS peic_core peic EXPORT peicTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS peic_lcm_types EXPORT peicTargets)
 if(PEIC_BUILD_APPS)

@@ -37,8 +37,9 @@ peic_app(peic_closed_loop SOURCES closed_loop_main.cpp LIBS peic_cli peic_experi
 peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic_cli peic::peic peic::sim)
 
 # The two processes of a run over LCM: the MuJoCo plant and the real-time controller.
-peic_app(peic_plant SOURCES peic_plant.cpp LIBS peic_cli peic_experiment_lib peic::lcm)
-peic_app(peic_controller SOURCES peic_controller.cpp LIBS peic_cli peic_experiment_lib peic::lcm)
+# Each sees only its own side (test/apps/walls_test.py): the controller no MuJoCo, the plant no control/.
+peic_app(peic_plant SOURCES peic_plant.cpp LIBS peic_cli peic::sim peic::lcm)
+peic_app(peic_controller SOURCES peic_controller.cpp LIBS peic_cli peic::peic peic::lcm)
 
 # The experiment runner (Python 3, standard library; matplotlib for figures).
 install(PROGRAMS peic_experiment DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -53,23 +53,23 @@ int main(int argc, char** argv) {
   try {
     using namespace peic;
     ExperimentConfig cfg = load_experiment_config(config);
-    if (!gp_model.empty()) cfg.gp_model = cli::absolute(gp_model);
-    if (!plant_model.empty()) cfg.mjcf = cli::absolute(plant_model);
-    if (bem_budget_ms >= 0) cfg.bem.time_budget_s = bem_budget_ms * 1e-3;  // 0: deterministic, no wall-clock budget
-    if (!qdd_mode.empty()) cfg.gp_linear_qdd = qdd_mode == "linear";
-    auto stack = experiment::make_controller(cfg, repo);
-    sim::MujocoPlant plant = experiment::make_plant(cfg, repo);
-    sim::SensorModel sensors(experiment::sensor_options(cfg));
+    if (!gp_model.empty()) cfg.controller.gp_model = cli::absolute(gp_model);
+    if (!plant_model.empty()) cfg.plant.mjcf = cli::absolute(plant_model);
+    if (bem_budget_ms >= 0) cfg.controller.bem.time_budget_s = bem_budget_ms * 1e-3;  // 0: deterministic, no wall-clock budget
+    if (!qdd_mode.empty()) cfg.controller.gp_linear_qdd = qdd_mode == "linear";
+    auto stack = control::make_controller(cfg.controller, repo);
+    sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo);
+    sim::SensorModel sensors(cfg.plant.sensors);
     experiment::RunOptions opt = experiment::run_options(cfg);  // incl. the robot's joint_from_model
     if (duration > 0) opt.duration_s = duration;
     opt.input_delay_substeps = static_cast<int>(delay);
     if (stall_opt->count() > 0) opt.outages.push_back(stall);
     const experiment::RunLog log = experiment::run_closed_loop(plant, sensors, *stack.controller, opt);
     const experiment::ErrorStats s = experiment::error_stats(log);
-    std::printf("%s: %s, %d steps (%.2f s), bem failures %ld (timeouts %ld), saturated steps %ld\n", cfg.name.c_str(),
+    std::printf("%s: %s, %d steps (%.2f s), bem failures %ld (timeouts %ld), saturated steps %ld\n", cfg.run().name.c_str(),
                 log.failed ? ("FAILED at t = " + std::to_string(log.fail_time) + " s: " + log.fail_reason).c_str()
                            : "bounded",
-                log.steps, log.steps / cfg.rate_hz, log.bem_failures, log.bem_timeouts, log.saturations);
+                log.steps, log.steps / cfg.run().rate_hz, log.bem_failures, log.bem_timeouts, log.saturations);
     for (int i = 0; i < log.n; ++i)
       std::printf("  |e_a%d| = %.4f +- %.4f rad (max %.4f)\n", i + 1, s.mean_abs_ea[i], s.std_abs_ea[i], s.max_abs_ea[i]);
     for (int i = 0; i < log.m; ++i)

@@ -27,8 +27,8 @@
 #include "common/cli.hpp"
 #include "common/summary_json.hpp"
 #include "peic/control/config.hpp"
+#include "peic/control/controller_stack.hpp"
 #include "peic/core/error.hpp"
-#include "peic/experiment/closed_loop.hpp"
 #include "peic/lcm/transport.hpp"
 #include "peic/rt/histogram.hpp"
 #include "peic/rt/mailbox.hpp"
@@ -153,17 +153,17 @@ int main(int argc, char** argv) {
   rt_opt.cpu = cpu;
 
   try {
-    peic::ExperimentConfig cfg = peic::load_experiment_config(config);
+    peic::control::ControllerSetup cfg = peic::control::load_controller_setup(config);
     // Lockstep runs are deterministic: the plant waits, so the BEM's wall-clock
     // budget is off there unless asked for; its iteration budget still bounds it.
     if (bem_opt->count()) cfg.bem.time_budget_s = bem_budget_ms * 1e-3;
     else if (!clock_trigger) cfg.bem.time_budget_s = 0.0;
     if (!gp_model.empty()) cfg.gp_model = peic::cli::absolute(gp_model);
-    peic::experiment::ControllerStack stack = peic::experiment::make_controller(cfg, repo);
+    peic::control::ControllerStack stack = peic::control::make_controller(cfg, repo);
     peic::control::BalanceController& controller = *stack.controller;
     const int N = stack.model->dof(), n = stack.model->num_actuated(), m = N - n;
-    const peic::experiment::RobotDescription rd = peic::experiment::robot_description(cfg.robot);
-    const double T = 1.0 / cfg.rate_hz;
+    const peic::RobotDescription& rd = cfg.run.description;
+    const double T = 1.0 / cfg.run.rate_hz;
     const auto period_ns = static_cast<std::int64_t>(std::llround(T * 1e9));
     if (stale_ms_opt->count() == 0) stale_ms = clock_trigger ? stale_periods * T * 1e3 : 200.0;
     const auto stale_ns = static_cast<std::int64_t>(stale_ms * 1e6);
@@ -287,8 +287,8 @@ int main(int argc, char** argv) {
     // The receive thread starts after configure_realtime and so inherits its SCHED_FIFO
     // priority: states must not wait behind ordinary processes on their way to the loop.
     node.start();
-    std::fprintf(stderr, "peic_controller: %s, law %s, model %s, %.0f Hz, trigger %s\n", cfg.name.c_str(),
-                 peic::to_string(cfg.law), stack.model->name().c_str(), cfg.rate_hz, trigger.c_str());
+    std::fprintf(stderr, "peic_controller: %s, law %s, model %s, %.0f Hz, trigger %s\n", cfg.run.name.c_str(),
+                 peic::to_string(cfg.law), stack.model->name().c_str(), cfg.run.rate_hz, trigger.c_str());
     if (!ready_file.empty()) {
       try {
         peic::cli::write_ready_file(ready_file, "peic_controller");
@@ -409,7 +409,7 @@ int main(int argc, char** argv) {
         for (int i = 0; i < N; ++i) joint_q[i] = last.position[i];
         rd.to_model(joint_q, model_q);
         for (int i = n; i < N; ++i)
-          if (std::abs(model_q[i]) > cfg.balance_loss_limit) reason |= kOutOfRange;
+          if (std::abs(model_q[i]) > cfg.run.balance_loss_limit) reason |= kOutOfRange;
         for (int i = 0; i < N; ++i)
           if (std::abs(last.velocity[i]) > vel_limit) reason |= kOutOfRange;
       }
@@ -513,16 +513,16 @@ int main(int argc, char** argv) {
     if (!results.empty()) {
       using peic::cli::Json;
       Json j;
-      j["config"] = cfg.name;
+      j["config"] = cfg.run.name;
       j["trigger"] = trigger;
-      j["rate_hz"] = cfg.rate_hz;
-      j["robot"] = cfg.robot;
+      j["rate_hz"] = cfg.run.rate_hz;
+      j["robot"] = cfg.run.robot;
       j["law"] = peic::to_string(cfg.law);
       j["model"] = peic::to_string(cfg.model);
       j["nominal"] = cfg.nominal;
       j["n"] = n;
       j["m"] = m;
-      j["balance_loss_limit"] = cfg.balance_loss_limit;
+      j["balance_loss_limit"] = cfg.run.balance_loss_limit;
       Json gains;
       const auto& g = cfg.gains;
       const std::pair<const char*, const std::vector<peic::control::ScheduledGain>*> all[] = {

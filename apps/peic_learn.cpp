@@ -73,12 +73,12 @@ int main(int argc, char** argv) {
   try {
     using namespace peic;
     const ExperimentConfig cfg = load_experiment_config(config);
-    if (cfg.model != ControllerModelKind::kGp && cfg.model != ControllerModelKind::kNominal)
+    if (cfg.controller.model != ControllerModelKind::kGp && cfg.controller.model != ControllerModelKind::kNominal)
       throw FileError(config, "controller.model: peic_learn needs a gp (or nominal) config, got " +
-                                  std::string(to_string(cfg.model)));
+                                  std::string(to_string(cfg.controller.model)));
     if (out.empty()) {
-      if (cfg.gp_model.empty()) app.fail("--out is required (the config names no controller.gp_model)");
-      out = ExperimentConfig::resolve(repo, cfg.gp_model);
+      if (cfg.controller.gp_model.empty()) app.fail("--out is required (the config names no controller.gp_model)");
+      out = resolve_data_path(repo, cfg.controller.gp_model);
     }
     experiment::LearnOptions lo;
     lo.duration_s = duration;
@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
     if (!data.empty()) write_data_csv(rep.data, data);
     std::printf("%s: nominal %s, %d collection samples, N = %ld training rows, M = %d basis points/channel, "
                 "collection %.1f s, training %.1f s -> %s\n",
-                cfg.name.c_str(), cfg.nominal.c_str(), rep.collection.steps, long(rep.train.X.rows()),
+                cfg.run().name.c_str(), cfg.controller.nominal.c_str(), rep.collection.steps, long(rep.train.X.rows()),
                 rep.model.max_basis(), rep.collect_seconds, rep.train_seconds, out.c_str());
     return 0;
   } catch (const std::exception& e) {

@@ -17,14 +17,13 @@
 
 #include "common/cli.hpp"
 #include "common/summary_json.hpp"
-#include "peic/control/config.hpp"
 #include "peic/core/error.hpp"
-#include "peic/experiment/closed_loop.hpp"
 #include "peic/lcm/transport.hpp"
 #include "peic/rt/histogram.hpp"
 #include "peic/rt/periodic_clock.hpp"
 #include "peic/rt/realtime.hpp"
 #include "peic/sim/plant.hpp"
+#include "peic/sim/plant_setup.hpp"
 #include "peic/sim/sensors.hpp"
 
 namespace {
@@ -115,19 +114,19 @@ int main(int argc, char** argv) {
   const std::string repo = peic::cli::data_root(repo_arg);
 
   try {
-    peic::ExperimentConfig cfg = peic::load_experiment_config(config);
+    peic::sim::PlantSetup cfg = peic::sim::load_plant_setup(config);
     if (!plant_model.empty()) cfg.mjcf = peic::cli::absolute(plant_model);
-    const peic::experiment::RobotDescription rd = peic::experiment::robot_description(cfg.robot);
-    peic::sim::MujocoPlant plant(peic::ExperimentConfig::resolve(repo, cfg.mjcf), rd.joints, rd.num_actuated);
-    peic::sim::SensorModel sensors(peic::experiment::sensor_options(cfg));
+    const peic::RobotDescription& rd = cfg.run.description;
+    peic::sim::MujocoPlant plant = peic::sim::make_plant(cfg, repo);
+    peic::sim::SensorModel sensors(cfg.sensors);
     const int N = plant.dof(), n = plant.num_inputs();
-    const double T = 1.0 / cfg.rate_hz;
+    const double T = 1.0 / cfg.run.rate_hz;
     const int substeps = static_cast<int>(std::lround(T / plant.timestep()));
     if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
       throw peic::Error("the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
                         std::to_string(plant.timestep()) + " s");
-    if (duration_opt->count() == 0) duration = cfg.duration_s;
-    const auto periods = static_cast<std::int64_t>(std::llround(duration * cfg.rate_hz));
+    if (duration_opt->count() == 0) duration = cfg.run.duration_s;
+    const auto periods = static_cast<std::int64_t>(std::llround(duration * cfg.run.rate_hz));
     const auto period_us = static_cast<std::int64_t>(std::llround(T * 1e6));
     // Lockstep: plant time stands still while it waits, so the watchdog can be long.
     const double watchdog_s = (watchdog_opt->count() ? watchdog_ms : realtime ? 20.0 : 1000.0) * 1e-3;
@@ -169,7 +168,7 @@ int main(int argc, char** argv) {
     int status = 0;
 
     const std::int64_t inject_nan_at =
-        inject_opt->count() ? static_cast<std::int64_t>(std::llround(inject_nan_s * cfg.rate_hz)) : -1;
+        inject_opt->count() ? static_cast<std::int64_t>(std::llround(inject_nan_s * cfg.run.rate_hz)) : -1;
     // Round trip: from publishing state k to receiving the command that echoes k.
     constexpr int kSent = 1024;
     std::vector<std::int64_t> sent_ns(kSent, 0);
@@ -243,14 +242,14 @@ int main(int argc, char** argv) {
     // the leg falling with two busy loops beside a run while the receive thread was SCHED_OTHER).
     node.start();
     std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
-                 cfg.robot.c_str(), realtime ? "realtime" : "lockstep", N, cfg.rate_hz, substeps, plant.timestep(),
+                 cfg.run.robot.c_str(), realtime ? "realtime" : "lockstep", N, cfg.run.rate_hz, substeps, plant.timestep(),
                  static_cast<long long>(periods));
     int exit_code = 0;
     bool diverged = false;
     double diverge_time = -1.0;
     std::string diverge_reason;
     std::int64_t periods_run = 0;
-    if (balance_opt->count() == 0) balance_limit = cfg.balance_loss_limit;
+    if (balance_opt->count() == 0) balance_limit = cfg.run.balance_loss_limit;
     const auto substep_ns = static_cast<std::int64_t>(std::llround(plant.timestep() * 1e9));
     if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_plant");
     std::int64_t t_start_ns = peic::rt::monotonic_ns();
@@ -372,9 +371,9 @@ int main(int argc, char** argv) {
       using peic::cli::Json;
       const auto& c = commands.counters();
       Json j;
-      j["robot"] = cfg.robot;
+      j["robot"] = cfg.run.robot;
       j["mode"] = realtime ? "realtime" : "lockstep";
-      j["rate_hz"] = cfg.rate_hz;
+      j["rate_hz"] = cfg.run.rate_hz;
       j["periods"] = periods_run;
       j["duration_s"] = periods_run * T;
       j["diverged"] = diverged;

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "peic/control/gp_residual.hpp"
+#include "peic/dynamics/nominal_models.hpp"
 #include "peic/experiment/learning.hpp"
 #include "peic/gp/predict.hpp"
 #include "peic/gp/train.hpp"
@@ -41,8 +42,8 @@ const std::map<std::string, CaseSpec>& specs() {
 }
 
 experiment::RunLog closed_loop(const ExperimentConfig& cfg, control::BalanceController& c) {
-  sim::MujocoPlant plant = experiment::make_plant(cfg, repo_root());
-  sim::SensorModel sensors(experiment::sensor_options(cfg));
+  sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo_root());
+  sim::SensorModel sensors(cfg.plant.sensors);
   experiment::RunOptions opt = experiment::run_options(cfg);
   opt.duration_s = kRunSeconds;
   return experiment::run_closed_loop(plant, sensors, c, opt);
@@ -126,16 +127,16 @@ gp::GpModel fit_residual(const experiment::RunLog& log, const DynamicsModel& nom
   return model;
 }
 
-experiment::ControllerStack gp_stack(const ExperimentConfig& cfg, const gp::GpModel& model) {
-  experiment::ControllerStack s;
-  s.model = experiment::make_nominal_model(cfg.nominal);
+control::ControllerStack gp_stack(const ExperimentConfig& cfg, const gp::GpModel& model) {
+  control::ControllerStack s;
+  s.model = make_nominal_model(cfg.controller.nominal);
   s.gp = std::make_unique<gp::GpModel>(model);
   s.residual = std::make_unique<control::GpResidual>(*s.gp, s.model->dof());
   const control::RobotModel rm(*s.model, s.residual.get());
-  if (cfg.law == control::ControlLaw::kEic)
-    s.controller = std::make_unique<control::EicController>(rm, cfg.controller_config());
+  if (cfg.controller.law == control::ControlLaw::kEic)
+    s.controller = std::make_unique<control::EicController>(rm, cfg.controller.controller_config());
   else
-    s.controller = std::make_unique<control::PeicController>(rm, cfg.controller_config());
+    s.controller = std::make_unique<control::PeicController>(rm, cfg.controller.controller_config());
   return s;
 }
 
@@ -146,31 +147,31 @@ std::unique_ptr<ControlFixture> build(const std::string& name) {
   const auto t0 = std::chrono::steady_clock::now();
   auto f = std::make_unique<ControlFixture>();
   f->name = name;
-  f->cfg = load_experiment_config(ExperimentConfig::resolve(repo_root(), spec.config));
+  f->cfg = load_experiment_config(resolve_data_path(repo_root(), spec.config));
   if (spec.to_gp) {
-    f->cfg.model = ControllerModelKind::kGp;
-    f->cfg.nominal = spec.nominal;
-    f->cfg.name = name;
+    f->cfg.controller.model = ControllerModelKind::kGp;
+    f->cfg.controller.nominal = spec.nominal;
+    f->cfg.controller.run.name = name;
     // the BEM-derivative setting of the robot's GP config (leg: reference, one more BEM solve per step)
-    f->cfg.bem_derivative = load_experiment_config(ExperimentConfig::resolve(repo_root(), spec.gp_config)).bem_derivative;
+    f->cfg.controller.bem_derivative = load_experiment_config(resolve_data_path(repo_root(), spec.gp_config)).controller.bem_derivative;
   }
-  const ExperimentConfig stab = load_experiment_config(ExperimentConfig::resolve(repo_root(), spec.stabilizer));
+  const ExperimentConfig stab = load_experiment_config(resolve_data_path(repo_root(), spec.stabilizer));
   experiment::RunLog stab_log;
-  experiment::ControllerStack ss = experiment::make_controller(stab, repo_root());
+  control::ControllerStack ss = control::make_controller(stab.controller, repo_root());
   auto record_stabilizer = [&] { stab_log = closed_loop(stab, *ss.controller); };
-  if (f->cfg.model == ControllerModelKind::kGp) {
+  if (f->cfg.controller.model == ControllerModelKind::kGp) {
     record_stabilizer();
-    const std::unique_ptr<DynamicsModel> nominal = experiment::make_nominal_model(f->cfg.nominal);
-    f->stack = gp_stack(f->cfg, fit_residual(stab_log, *nominal, *ss.model, stab.rate_hz));
+    const std::unique_ptr<DynamicsModel> nominal = make_nominal_model(f->cfg.controller.nominal);
+    f->stack = gp_stack(f->cfg, fit_residual(stab_log, *nominal, *ss.model, stab.run().rate_hz));
   } else {
-    f->stack = experiment::make_controller(f->cfg, repo_root());
+    f->stack = control::make_controller(f->cfg.controller, repo_root());
   }
   // replay: the benchmarked controller's own closed loop, if it keeps its balance
   experiment::RunLog log = closed_loop(f->cfg, *f->stack.controller);
   f->replay_self = !log.failed;
   if (log.failed) {
     std::fprintf(stderr, "[peic_bench] %s: its own closed loop fell at t = %.2f s (%s); replaying %s's run\n",
-                 name.c_str(), log.fail_time, log.fail_reason.c_str(), stab.name.c_str());
+                 name.c_str(), log.fail_time, log.fail_reason.c_str(), stab.run().name.c_str());
     if (stab_log.steps == 0) record_stabilizer();
     log = stab_log;
   }
@@ -201,7 +202,7 @@ std::unique_ptr<ControlFixture> build(const std::string& name) {
   c.reset();
   f->setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::fprintf(stderr, "[peic_bench] %s: %zu replayed states (%s), GP M = %s, setup %.1f s\n", name.c_str(),
-               f->readings.size(), f->replay_self ? "own closed loop" : ("the run of " + stab.name).c_str(),
+               f->readings.size(), f->replay_self ? "own closed loop" : ("the run of " + stab.run().name).c_str(),
                f->stack.gp ? std::to_string(f->stack.gp->max_basis()).c_str() : "-", f->setup_seconds);
   return f;
 }

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "peic/control/config.hpp"
+#include "peic/control/controller_stack.hpp"
 #include "peic/control/controller.hpp"
 #include "peic/experiment/closed_loop.hpp"
 #include "peic/gp/gp_model.hpp"
@@ -31,7 +31,7 @@ namespace peic::bench {
 struct ControlFixture {
   std::string name;
   ExperimentConfig cfg;                   ///< the benchmarked controller's experiment
-  experiment::ControllerStack stack;      ///< model, GP, residual, controller
+  control::ControllerStack stack;      ///< model, GP, residual, controller
   std::vector<control::SensorReading> readings;  ///< replayed sensor inputs (model coordinates)
   bool replay_self = false;               ///< readings from the benchmarked controller's own closed loop
   // BEM inputs of each replayed step, as the loop had them: q, qd, v^ext and the warm start

@@ -34,4 +34,5 @@ if(PEIC_BUILD_APPS)
   peic_test_area(apps integration peic::sim peic::lcm)
   peic_test_area(fuzz unit)  # no *_test.cpp: test/fuzz/extra.cmake (regression replays, fuzz targets)
 endif()
+peic_test_area(walls unit)  # no *_test.cpp: test/walls/extra.cmake
 peic_test_area(install install)

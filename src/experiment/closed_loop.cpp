@@ -3,100 +3,20 @@
 #include <cmath>
 #include <fstream>
 
-#include "peic/control/gp_residual.hpp"
 #include "peic/core/error.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
-#include "peic/dynamics/nominal_models.hpp"
-#include "peic/dynamics/physical_model.hpp"
-#include "peic/gp/model_file.hpp"
 
 namespace peic::experiment {
 
-RobotDescription robot_description(const std::string& robot) {
-  RobotDescription d;
-  d.robot = robot;
-  if (robot == "furuta") {
-    d.joints = {"arm", "pendulum"};
-    d.num_actuated = 1;
-    d.drives = {furuta_catalog_drive()};
-    d.joint_from_model = Eigen::MatrixXd::Identity(2, 2);
-  } else if (robot == "leg") {
-    d.joints = {"yaw", "hip", "top"};
-    d.num_actuated = 2;
-    // q3 = absolute top-link angle from the vertical = hip + top joint, the
-    // coordinate of the paper's leg model (D23 ~ cos(theta2 - theta3)): top joint = q3 - q2.
-    d.joint_from_model.resize(3, 3);
-    d.joint_from_model << 1, 0, 0, 0, 1, 0, 0, -1, 1;
-  } else {
-    throw Error("unknown robot '" + robot + "' (expected furuta or leg)");
-  }
-  check_joint_from_model(d.joint_from_model, int(d.joints.size()), d.num_actuated, "robot " + robot);
-  d.model_from_joint = inverse_map(d.joint_from_model);
-  return d;
-}
-
-std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name) {
-  if (name == "furuta_n1") return std::make_unique<NominalFurutaN1>();
-  if (name == "furuta_n2") return std::make_unique<NominalFurutaN2>();
-  if (name == "leg_nominal") return std::make_unique<NominalLeg>();
-  throw Error("unknown nominal model '" + name + "' (expected furuta_n1, furuta_n2 or leg_nominal)");
-}
-
-ControllerStack make_controller(const ExperimentConfig& cfg, const std::string& repo_root) {
-  const RobotDescription rd = robot_description(cfg.robot);
-  ControllerStack s;
-  if (cfg.model == ControllerModelKind::kPhysical) {
-    const std::vector<std::string> act(rd.joints.begin(), rd.joints.begin() + rd.num_actuated);
-    const std::vector<std::string> unact(rd.joints.begin() + rd.num_actuated, rd.joints.end());
-    s.model = make_physical_model(ExperimentConfig::resolve(repo_root, cfg.urdf), act, unact, rd.drives, "",
-                                  rd.joint_from_model);
-  } else {
-    s.model = make_nominal_model(cfg.nominal);
-  }
-  if (s.model->dof() != int(rd.joints.size()) || s.model->num_actuated() != rd.num_actuated)
-    throw FileError(cfg.path, "controller.nominal: model '" + s.model->name() + "' does not fit robot " + cfg.robot);
-  if (cfg.model == ControllerModelKind::kGp) {
-    s.gp = std::make_unique<gp::GpModel>(gp::load_model(ExperimentConfig::resolve(repo_root, cfg.gp_model)));
-    try {
-      s.residual = std::make_unique<control::GpResidual>(*s.gp, s.model->dof(), cfg.gp_linear_qdd);
-    } catch (const std::invalid_argument& e) {
-      throw FileError(ExperimentConfig::resolve(repo_root, cfg.gp_model), e.what());
-    }
-  }
-  const control::RobotModel rm(*s.model, s.residual.get());
-  try {
-    if (cfg.law == control::ControlLaw::kEic)
-      s.controller = std::make_unique<control::EicController>(rm, cfg.controller_config());
-    else
-      s.controller = std::make_unique<control::PeicController>(rm, cfg.controller_config());
-  } catch (const std::invalid_argument& e) {
-    throw FileError(cfg.path, e.what());
-  }
-  return s;
-}
-
-sim::MujocoPlant make_plant(const ExperimentConfig& cfg, const std::string& repo_root) {
-  const RobotDescription rd = robot_description(cfg.robot);
-  return sim::MujocoPlant(ExperimentConfig::resolve(repo_root, cfg.mjcf), rd.joints, rd.num_actuated);
-}
-
-sim::SensorOptions sensor_options(const ExperimentConfig& cfg) {
-  sim::SensorOptions o;
-  o.counts_per_rev = cfg.sensors.counts_per_rev;
-  o.velocity_cutoff_hz = cfg.sensors.velocity_cutoff_hz;
-  o.noise_std = cfg.sensors.noise_std;
-  o.seed = cfg.sensors.seed;
-  o.dt = 1.0 / cfg.rate_hz;
-  return o;
-}
-
 RunOptions run_options(const ExperimentConfig& cfg) {
   RunOptions opt;
-  opt.duration_s = cfg.duration_s;
-  opt.rate_hz = cfg.rate_hz;
-  opt.balance_loss_limit = cfg.balance_loss_limit;
-  if (!cfg.initial_q.empty()) opt.q0 = Eigen::Map<const Eigen::VectorXd>(cfg.initial_q.data(), cfg.initial_q.size());
-  opt.joint_from_model = robot_description(cfg.robot).joint_from_model;
+  // The plant side runs the loop: its duration, rate and balance limit.
+  opt.duration_s = cfg.plant.run.duration_s;
+  opt.rate_hz = cfg.plant.run.rate_hz;
+  opt.balance_loss_limit = cfg.plant.run.balance_loss_limit;
+  const std::vector<double>& q0 = cfg.plant.initial_q;
+  if (!q0.empty()) opt.q0 = Eigen::Map<const Eigen::VectorXd>(q0.data(), q0.size());
+  opt.joint_from_model = cfg.plant.run.description.joint_from_model;
   return opt;
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "peic/core/error.hpp"
+#include "peic/dynamics/nominal_models.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
 #include "peic/gp/predict.hpp"
 
@@ -126,9 +127,9 @@ LearningData subsample(const LearningData& d, int max_rows) {
 // ---- the pipeline -----------------------------------------------------------
 
 std::unique_ptr<DynamicsModel> nominal_model_of(const ExperimentConfig& cfg) {
-  if (cfg.model == ControllerModelKind::kPhysical || cfg.nominal.empty())
-    throw FileError(cfg.path, "controller.nominal: learning needs a nominal model (controller.model: gp or nominal)");
-  return make_nominal_model(cfg.nominal);
+  if (cfg.controller.model == ControllerModelKind::kPhysical || cfg.controller.nominal.empty())
+    throw FileError(cfg.run().path, "controller.nominal: learning needs a nominal model (controller.model: gp or nominal)");
+  return make_nominal_model(cfg.controller.nominal);
 }
 
 gp::FitOptions fit_options(const ExperimentConfig& cfg, std::uint64_t seed) {
@@ -230,40 +231,40 @@ Eigen::VectorXd rms_cols(const Eigen::MatrixXd& A) {
 
 RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double duration_s) {
   const ExcitationConfig& x = cfg.excitation;
-  if (!x.present) throw FileError(cfg.path, "excitation: missing section (the learning pipeline needs it)");
+  if (!x.present) throw FileError(cfg.run().path, "excitation: missing section (the learning pipeline needs it)");
   RunOptions opt = run_options(cfg);
   opt.duration_s = duration_s > 0 ? duration_s : x.duration_s;
   opt.excitation = x.input;
   opt.stop_on_failure = true;
-  sim::MujocoPlant plant = make_plant(cfg, repo_root);
-  sim::SensorModel sensors(sensor_options(cfg));
-  if (x.mode == "open_loop") return run_open_loop(plant, sensors, opt, cfg.input_limits);
+  sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo_root);
+  sim::SensorModel sensors(cfg.plant.sensors);
+  if (x.mode == "open_loop") return run_open_loop(plant, sensors, opt, cfg.run().input_limits);
 
   // closed_loop: the stabilizer's controller on this experiment's plant and sensors
-  const std::string stab_path = ExperimentConfig::resolve(repo_root, x.stabilizer);
+  const std::string stab_path = resolve_data_path(repo_root, x.stabilizer);
   ExperimentConfig stab = load_experiment_config(stab_path);
-  if (stab.robot != cfg.robot)
-    throw FileError(cfg.path, "excitation.stabilizer: " + stab_path + " is for robot " + stab.robot + ", not " + cfg.robot);
-  if (stab.model == ControllerModelKind::kGp)
-    throw FileError(cfg.path, "excitation.stabilizer: the stabilizing controller must not itself need a GP model");
-  if (std::abs(stab.rate_hz - cfg.rate_hz) > 1e-9)
-    throw FileError(cfg.path, "excitation.stabilizer: rate_hz differs from this experiment's");
+  if (stab.run().robot != cfg.run().robot)
+    throw FileError(cfg.run().path, "excitation.stabilizer: " + stab_path + " is for robot " + stab.run().robot + ", not " + cfg.run().robot);
+  if (stab.controller.model == ControllerModelKind::kGp)
+    throw FileError(cfg.run().path, "excitation.stabilizer: the stabilizing controller must not itself need a GP model");
+  if (std::abs(stab.run().rate_hz - cfg.run().rate_hz) > 1e-9)
+    throw FileError(cfg.run().path, "excitation.stabilizer: rate_hz differs from this experiment's");
   if (!x.reference.empty()) {
-    stab.trajectory = control::Trajectory(x.reference);
+    stab.controller.trajectory = control::Trajectory(x.reference);
   } else {
-    std::vector<control::SumOfSines> ref = cfg.trajectory.coordinates();
+    std::vector<control::SumOfSines> ref = cfg.controller.trajectory.coordinates();
     for (auto& c : ref) {
       c.offset *= x.reference_scale;
       for (auto& term : c.terms) term.amplitude *= x.reference_scale;
     }
-    stab.trajectory = control::Trajectory(ref);
+    stab.controller.trajectory = control::Trajectory(ref);
   }
-  stab.trajectory.set_ramp(cfg.trajectory.ramp());
-  stab.input_limits = cfg.input_limits;
+  stab.controller.trajectory.set_ramp(cfg.controller.trajectory.ramp());
+  stab.controller.run.input_limits = cfg.run().input_limits;
   // no wall-clock budget for the stabilizer's BEM: the collection (and so the model) is
   // then deterministic; the iteration cap still applies
-  stab.bem.time_budget_s = 0.0;
-  ControllerStack s = make_controller(stab, repo_root);
+  stab.controller.bem.time_budget_s = 0.0;
+  control::ControllerStack s = control::make_controller(stab.controller, repo_root);
   return run_closed_loop(plant, sensors, *s.controller, opt);
 }
 
@@ -272,15 +273,15 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
     if (lo.log) lo.log(s);
   };
   const ExcitationConfig& x = cfg.excitation;
-  if (!x.present) throw FileError(cfg.path, "excitation: missing section (the learning pipeline needs it)");
+  if (!x.present) throw FileError(cfg.run().path, "excitation: missing section (the learning pipeline needs it)");
   const std::unique_ptr<DynamicsModel> nominal = nominal_model_of(cfg);
 
   LearningReport rep;
   auto t0 = std::chrono::steady_clock::now();
   if (!lo.plant_model.empty()) {
     ExperimentConfig c = cfg;
-    c.mjcf = lo.plant_model;  // resolve(): absolute, or relative to repo_root
-    say("collection plant: " + ExperimentConfig::resolve(repo_root, c.mjcf));
+    c.plant.mjcf = lo.plant_model;  // resolve(): absolute, or relative to repo_root
+    say("collection plant: " + resolve_data_path(repo_root, c.plant.mjcf));
     rep.collection = collect(c, repo_root, lo.duration_s);
   } else {
     rep.collection = collect(cfg, repo_root, lo.duration_s);
@@ -289,18 +290,18 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
   {
     std::ostringstream os;
     os << "collection (" << x.mode << (x.mode == "closed_loop" ? ", stabilizer " + x.stabilizer : std::string()) << "): "
-       << rep.collection.steps << " samples (" << rep.collection.steps / cfg.rate_hz << " s)";
+       << rep.collection.steps << " samples (" << rep.collection.steps / cfg.run().rate_hz << " s)";
     if (rep.collection.failed) os << ", FAILED at t = " << rep.collection.fail_time << " s: " << rep.collection.fail_reason;
     os << ", " << rep.collect_seconds << " s wall";
     say(os.str());
   }
 
   TargetOptions to;
-  to.rate_hz = cfg.rate_hz;
+  to.rate_hz = cfg.run().rate_hz;
   to.savgol_window_s = x.savgol_window_s;
   to.savgol_order = x.savgol_order;
   to.settle_s = x.settle_s;
-  rep.half_window = savgol_half_window(x.savgol_window_s, cfg.rate_hz, x.savgol_order);
+  rep.half_window = savgol_half_window(x.savgol_window_s, cfg.run().rate_hz, x.savgol_order);
   rep.data = make_training_data(rep.collection, *nominal, to);
   const Eigen::Index R = rep.data.X.rows();
   const int min_rows = std::max(50, 2 * x.num_basis);
@@ -316,7 +317,7 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
   {
     std::ostringstream os;
     os << "targets: " << R << " usable rows; Savitzky-Golay window " << 2 * rep.half_window + 1 << " samples ("
-       << (2 * rep.half_window + 1) / cfg.rate_hz << " s), order " << x.savgol_order
+       << (2 * rep.half_window + 1) / cfg.run().rate_hz << " s), order " << x.savgol_order
        << "; qdd RMS error vs the simulator (diagnostic):";
     for (int i = 0; i < N; ++i) os << " " << rep.qdd_rms_error[i] << "/" << rep.qdd_rms[i];
     say(os.str());

@@ -10,7 +10,7 @@
 #include "peic/dynamics/nominal_models.hpp"
 #include "peic/dynamics/physical_model.hpp"
 #include "peic/dynamics/urdf_loader.hpp"
-#include "peic/experiment/closed_loop.hpp"
+#include "peic/core/robot.hpp"
 
 namespace peic::control {
 namespace {
@@ -79,7 +79,7 @@ struct Robot {
 };
 
 std::unique_ptr<PhysicalModel> physical(const std::string& robot) {
-  const experiment::RobotDescription rd = experiment::robot_description(robot);
+  const RobotDescription rd = robot_description(robot);
   const std::vector<std::string> act(rd.joints.begin(), rd.joints.begin() + rd.num_actuated);
   const std::vector<std::string> un(rd.joints.begin() + rd.num_actuated, rd.joints.end());
   return make_physical_model(std::string(PEIC_SOURCE_DIR) + "/models/" + robot + "/" + robot + ".urdf", act, un,
@@ -124,7 +124,7 @@ TEST(Poles, FurutaPaperGainsStable) {
 // armature of models/leg/leg.xml on the URDF geometry (Coulomb friction, being
 // nonlinear, is left out of the linear check).
 std::unique_ptr<PhysicalModel> leg_true_parameters() {
-  const experiment::RobotDescription rd = experiment::robot_description("leg");
+  const RobotDescription rd = robot_description("leg");
   const RigidBodyChain src = load_urdf_chain(std::string(PEIC_SOURCE_DIR) + "/models/leg/leg.urdf");
   RigidBodyChain chain;
   for (int i = 0; i < 3; ++i) {
@@ -152,7 +152,7 @@ ControllerConfig leg_config(double kp_aa, double kd_aa, double kp_au, double kd_
 }
 
 TEST(Poles, LegModelCoordinatesAreTheAbsoluteTopAngle) {
-  const experiment::RobotDescription rd = experiment::robot_description("leg");
+  const RobotDescription rd = robot_description("leg");
   Eigen::MatrixXd J(3, 3);
   J << 1, 0, 0, 0, 1, 0, 0, -1, 1;
   EXPECT_EQ(rd.joint_from_model, J);
@@ -160,7 +160,7 @@ TEST(Poles, LegModelCoordinatesAreTheAbsoluteTopAngle) {
   Eigen::VectorXd th(3);
   th << 0.1, 0.2, -0.05;  // joints: yaw, hip, top (relative)
   EXPECT_NEAR(rd.to_model(th)[2], 0.15, 1e-15);  // absolute top angle = hip + top
-  EXPECT_EQ(experiment::robot_description("furuta").joint_from_model, Eigen::MatrixXd::Identity(2, 2));
+  EXPECT_EQ(robot_description("furuta").joint_from_model, Eigen::MatrixXd::Identity(2, 2));
 }
 
 // The paper's leg gains (15, 3, 25, 5.5) are unstable on this leg (top link

@@ -5,7 +5,7 @@
 
 #include <fstream>
 
-#include "peic/control/config.hpp"
+#include "peic/experiment/config.hpp"
 #include "peic/core/error.hpp"
 
 namespace peic {
@@ -15,26 +15,26 @@ const std::string kDir = PEIC_SOURCE_DIR "/configs/";
 
 TEST(Config, FurutaPhysicalLoads) {
   const ExperimentConfig c = load_experiment_config(kDir + "furuta_eic_physical.yaml");
-  EXPECT_EQ(c.robot, "furuta");
-  EXPECT_EQ(c.law, control::ControlLaw::kEic);
-  EXPECT_EQ(c.model, ControllerModelKind::kPhysical);
-  EXPECT_DOUBLE_EQ(c.rate_hz, 400);
-  ASSERT_EQ(c.gains.kp2.size(), 1u);
-  EXPECT_DOUBLE_EQ(c.gains.kp2[0](0.1), 1050);  // 1000 + 500 * 0.1
+  EXPECT_EQ(c.run().robot, "furuta");
+  EXPECT_EQ(c.controller.law, control::ControlLaw::kEic);
+  EXPECT_EQ(c.controller.model, ControllerModelKind::kPhysical);
+  EXPECT_DOUBLE_EQ(c.run().rate_hz, 400);
+  ASSERT_EQ(c.controller.gains.kp2.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.controller.gains.kp2[0](0.1), 1050);  // 1000 + 500 * 0.1
   VecNd q, qd, qdd;
-  c.trajectory.eval(1.0, q, qd, qdd);
+  c.controller.trajectory.eval(1.0, q, qd, qdd);
   EXPECT_NEAR(q[0], 0.5 * std::sin(1.0) + 0.3 * std::sin(1.5), 1e-15);
 }
 
 TEST(Config, LegPeicLoadsWithBroadcastGains) {
   const ExperimentConfig c = load_experiment_config(kDir + "leg_peic_physical.yaml");
-  EXPECT_EQ(c.law, control::ControlLaw::kPeic);
-  EXPECT_EQ(c.balance_coords, std::vector<int>{1});
-  EXPECT_EQ(c.gains.kp1.size(), 2u);
-  EXPECT_EQ(c.gains.kp2.size(), 1u);
-  EXPECT_DOUBLE_EQ(c.trajectory.ramp(), 1.0);  // reference_ramp_s
-  EXPECT_DOUBLE_EQ(c.controller_config().reference.ramp(), 1.0);
-  EXPECT_DOUBLE_EQ(load_experiment_config(kDir + "furuta_eic_physical.yaml").trajectory.ramp(), 0.0);
+  EXPECT_EQ(c.controller.law, control::ControlLaw::kPeic);
+  EXPECT_EQ(c.controller.balance_coords, std::vector<int>{1});
+  EXPECT_EQ(c.controller.gains.kp1.size(), 2u);
+  EXPECT_EQ(c.controller.gains.kp2.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.controller.trajectory.ramp(), 1.0);  // reference_ramp_s
+  EXPECT_DOUBLE_EQ(c.controller.controller_config().reference.ramp(), 1.0);
+  EXPECT_DOUBLE_EQ(load_experiment_config(kDir + "furuta_eic_physical.yaml").controller.trajectory.ramp(), 0.0);
 }
 
 std::string variant(const std::string& from, const std::string& to) {
@@ -71,16 +71,16 @@ TEST(Config, UnknownKeyMissingFieldWrongType) {
 }
 
 TEST(Config, GpQddBeyondData) {
-  EXPECT_TRUE(load_experiment_config(kDir + "leg_peic_gp.yaml").gp_linear_qdd);  // the default
-  EXPECT_FALSE(load_experiment_config(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: decay")).gp_linear_qdd);
-  EXPECT_TRUE(load_experiment_config(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: linear")).gp_linear_qdd);
+  EXPECT_TRUE(load_experiment_config(kDir + "leg_peic_gp.yaml").controller.gp_linear_qdd);  // the default
+  EXPECT_FALSE(load_experiment_config(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: decay")).controller.gp_linear_qdd);
+  EXPECT_TRUE(load_experiment_config(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: linear")).controller.gp_linear_qdd);
   expect_error(variant("law: eic", "law: eic\n  gp_qdd_beyond_data: clamp"), "controller.gp_qdd_beyond_data");
 }
 
 TEST(Config, BemDerivativeAndFilter) {
   const ExperimentConfig c = load_experiment_config(variant("derivative: neglect}", "derivative: reference, filter_hz: 20}"));
-  EXPECT_EQ(c.bem_derivative, control::BemDerivative::kReference);
-  EXPECT_EQ(c.controller_config().bem_filter_hz, 20.0);
+  EXPECT_EQ(c.controller.bem_derivative, control::BemDerivative::kReference);
+  EXPECT_EQ(c.controller.controller_config().bem_filter_hz, 20.0);
   expect_error(variant("derivative: neglect}", "derivative: exact}"), "controller.bem.derivative");
   expect_error(variant("derivative: neglect}", "derivative: neglect, filter_hz: 200}"), "controller.bem.filter_hz");
   expect_error(variant("derivative: neglect}", "derivative: neglect, filter_hz: -1}"), "controller.bem.filter_hz");

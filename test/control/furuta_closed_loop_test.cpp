@@ -14,14 +14,14 @@ TEST(FurutaClosedLoop, PhysicalModelEicStaysUpAndTracks) {
   ExperimentConfig cfg = load_experiment_config(repo + "/configs/furuta_eic_physical.yaml");
   // Deterministic: no wall-clock BEM deadline (on a loaded machine preemption
   // turned it into BEM "failures" and run-to-run differences).
-  cfg.bem.time_budget_s = 0.0;
-  auto stack = experiment::make_controller(cfg, repo);
-  sim::MujocoPlant plant = experiment::make_plant(cfg, repo);
-  sim::SensorModel sensors(experiment::sensor_options(cfg));
+  cfg.controller.bem.time_budget_s = 0.0;
+  auto stack = control::make_controller(cfg.controller, repo);
+  sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo);
+  sim::SensorModel sensors(cfg.plant.sensors);
   experiment::RunOptions opt;
-  opt.duration_s = cfg.duration_s;
-  opt.rate_hz = cfg.rate_hz;
-  opt.balance_loss_limit = cfg.balance_loss_limit;
+  opt.duration_s = cfg.run().duration_s;
+  opt.rate_hz = cfg.run().rate_hz;
+  opt.balance_loss_limit = cfg.run().balance_loss_limit;
   const experiment::RunLog log = experiment::run_closed_loop(plant, sensors, *stack.controller, opt);
   const experiment::ErrorStats s = experiment::error_stats(log);
   std::printf("furuta model-based EIC: |e1| %.4f +- %.4f, |e2| %.4f +- %.4f rad, max |theta2| %.4f\n",

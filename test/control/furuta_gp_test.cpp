@@ -50,9 +50,9 @@ struct RunResult {
 };
 
 RunResult run(const ExperimentConfig& cfg) {
-  auto stack = experiment::make_controller(cfg, kRepo);
-  sim::MujocoPlant plant = experiment::make_plant(cfg, kRepo);
-  sim::SensorModel sensors(experiment::sensor_options(cfg));
+  auto stack = control::make_controller(cfg.controller, kRepo);
+  sim::MujocoPlant plant = sim::make_plant(cfg.plant, kRepo);
+  sim::SensorModel sensors(cfg.plant.sensors);
   RunResult r;
   r.log = experiment::run_closed_loop(plant, sensors, *stack.controller, experiment::run_options(cfg));
   r.stats = experiment::error_stats(r.log);
@@ -64,8 +64,8 @@ RunResult run(const ExperimentConfig& cfg) {
 /// The physical-model EIC on the same plant, sensors and reference (incl. the GP config's ramp-in).
 RunResult physical_baseline(const ExperimentConfig& gp_cfg) {
   ExperimentConfig c = load_experiment_config(kRepo + "/configs/furuta_eic_physical.yaml");
-  c.trajectory = gp_cfg.trajectory;
-  c.duration_s = gp_cfg.duration_s;
+  c.controller.trajectory = gp_cfg.controller.trajectory;
+  c.plant.run.duration_s = gp_cfg.plant.run.duration_s;  // the plant side runs the loop
   return run(c);
 }
 
@@ -98,7 +98,7 @@ TEST_P(FurutaGp, LearnedModelEicBeatsPhysicalModelEic) {
   EXPECT_LE(rep.model.max_basis(), 400);  // the loop's budget
 
   // the controller loads it like any experiment would
-  cfg.gp_model = file;
+  cfg.controller.gp_model = file;
   const RunResult gp = run(cfg);
   const RunResult phys = physical_baseline(cfg);
   print("model-based EIC", phys);

@@ -36,10 +36,10 @@ LegRun run(ExperimentConfig cfg, const std::string& label) {
   const std::string& repo = kRepo;
   // No wall-clock BEM deadline here: on a loaded test machine it turns
   // preemption into BEM "failures"; the iteration cap and the limit still apply.
-  cfg.bem.time_budget_s = 0.0;
-  auto stack = experiment::make_controller(cfg, repo);
-  sim::MujocoPlant plant = experiment::make_plant(cfg, repo);
-  sim::SensorModel sensors(experiment::sensor_options(cfg));
+  cfg.controller.bem.time_budget_s = 0.0;
+  auto stack = control::make_controller(cfg.controller, repo);
+  sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo);
+  sim::SensorModel sensors(cfg.plant.sensors);
   LegRun r;
   r.log = experiment::run_closed_loop(plant, sensors, *stack.controller, experiment::run_options(cfg));
   r.stats = experiment::error_stats(r.log, 2.0);
@@ -113,7 +113,7 @@ class LegGp : public ::testing::TestWithParam<int> {};
 // the top link balanced about the estimated BEM.
 TEST_P(LegGp, PeicStaysUpAndTracksWithinTheBands) {
   ExperimentConfig cfg = load("leg_peic_gp.yaml");
-  cfg.gp_model = learned_model(GetParam());
+  cfg.controller.gp_model = learned_model(GetParam());
   const LegRun r = run(cfg, "leg_peic_gp seed " + std::to_string(GetParam()));
   ASSERT_FALSE(r.log.failed) << r.log.fail_reason << " at " << r.log.fail_time;
   EXPECT_EQ(r.log.steps, 6000);
@@ -139,17 +139,17 @@ INSTANTIATE_TEST_SUITE_P(Seeds, LegGp, ::testing::Values(1, 2));
 // is run alongside for the record, not asserted.
 TEST(LegGpStall, PeicRecoversFromA50msHostStallAtEveryPhase) {
   ExperimentConfig cfg = load("leg_peic_gp.yaml");
-  cfg.gp_model = learned_model(1);
-  cfg.bem.time_budget_s = 0.0;
-  cfg.duration_s = 14.0;
+  cfg.controller.gp_model = learned_model(1);
+  cfg.controller.bem.time_budget_s = 0.0;
+  cfg.plant.run.duration_s = 14.0;  // the plant side runs the loop
   int recovered = 0, recovered_plain = 0;
   for (int i = 0; i < 12; ++i) {
     const double t0 = 4.0 + i * (2.0 * M_PI / 12.0);
     for (bool linear : {true, false}) {
-      cfg.gp_linear_qdd = linear;
-      auto stack = experiment::make_controller(cfg, kRepo);
-      sim::MujocoPlant plant = experiment::make_plant(cfg, kRepo);
-      sim::SensorModel sensors(experiment::sensor_options(cfg));
+      cfg.controller.gp_linear_qdd = linear;
+      auto stack = control::make_controller(cfg.controller, kRepo);
+      sim::MujocoPlant plant = sim::make_plant(cfg.plant, kRepo);
+      sim::SensorModel sensors(cfg.plant.sensors);
       experiment::RunOptions opt = experiment::run_options(cfg);
       opt.input_delay_substeps = 1;
       opt.outages.push_back({t0, 3, 7});
@@ -175,7 +175,7 @@ TEST(LegGpStall, PeicRecoversFromA50msHostStallAtEveryPhase) {
 // Fig. 4(c)/(e): plain EIC with the same S^gp leaves p_a2 uncontrolled and leaves the range.
 TEST(LegGpEic, PlainEicWithTheLearnedModelFalls) {
   ExperimentConfig cfg = load("leg_eic_gp.yaml");
-  cfg.gp_model = learned_model(1);
+  cfg.controller.gp_model = learned_model(1);
   const LegRun r = run(cfg, "leg_eic_gp seed 1");
   EXPECT_TRUE(r.log.failed);
   EXPECT_LT(r.log.fail_time, 5.0);

@@ -5,7 +5,7 @@
 set(_fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
 set(_fuzz_libs_gp_model peic::peic)
 set(_fuzz_libs_csv peic::peic)
-set(_fuzz_libs_config peic::peic)
+set(_fuzz_libs_config peic::experiment)  # all three parts of the file
 set(_fuzz_libs_lcm peic::lcm)
 set(_fuzz_libs_urdf peic::peic)
 set(_fuzz_libs_mjcf peic::sim)

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "fuzz_util.hpp"
-#include "peic/control/config.hpp"
+#include "peic/experiment/config.hpp"
 #include "peic/core/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -13,7 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string& path = file.write(data, size);
   try {
     const peic::ExperimentConfig c = peic::load_experiment_config(path);
-    (void)c.controller_config();
+    (void)c.controller.controller_config();
   } catch (const peic::Error&) {
   }
   return 0;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "peic/dynamics/model.hpp"
@@ -96,5 +97,9 @@ class NominalLeg : public DynamicsModelImpl<NominalLeg> {
     H(2) = T(0.1) * sin(q(2));
   }
 };
+
+/// The paper's nominal model by name: "furuta_n1", "furuta_n2", "leg_nominal";
+/// throws peic::Error naming the known ones for any other name.
+std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name);
 
 }  // namespace peic

@@ -20,46 +20,14 @@
 #include <string>
 #include <vector>
 
+#include "peic/core/robot.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
 #include "peic/dynamics/model.hpp"
 #include "peic/dynamics/rigid_body.hpp"
 
 namespace peic {
 
-/// Motor/drive parameters of one actuated joint. Defaults: pure torque input.
-struct DriveParameters {
-  double gain = 1.0;      ///< output torque per unit input [N m / u]
-  double back_emf = 0.0;  ///< input units per joint rad/s subtracted from u (back-EMF) [u s/rad]
-  double armature = 0.0;  ///< reflected rotor + gear inertia added to D_ii [kg m^2]
-  double damping = 0.0;   ///< drive viscous damping on top of the URDF joint damping [N m s/rad]
-};
-
-/// Quanser SRV02 (high gear) catalog values, Quanser config_srv02.m (2010)
-/// (models/README.md).
-namespace furuta_catalog {
-inline constexpr double kRm = 2.6;          ///< armature resistance [ohm]
-inline constexpr double kKt = 7.68e-3;      ///< motor torque constant [N m/A]
-inline constexpr double kKm = 7.68e-3;      ///< back-EMF constant [V s/rad]
-inline constexpr double kKg = 70.0;         ///< total gear ratio, high gear (14 x 5)
-inline constexpr double kEtaG = 0.90;       ///< gearbox efficiency
-inline constexpr double kEtaM = 0.69;       ///< motor efficiency
-inline constexpr double kJeq = 2.08e-3;     ///< reflected motor + gear inertia at the output [kg m^2]
-inline constexpr double kVoltageLimit = 10.0;           ///< amplifier output range [V]
-inline constexpr int kEncoderCountsPerRev = 4096;       ///< 1024 lines, quadrature
-/// Stall torque per volt K_v = eta_g Kg eta_m kt / Rm = 0.1284 N m/V.
-inline constexpr double kVoltageGain = kEtaG * kKg * kEtaM * kKt / kRm;
-/// Back-EMF at the output Kg km = 0.5376 V s/rad.
-inline constexpr double kBackEmf = kKg * kKm;
-}  // namespace furuta_catalog
-
-/// The SRV02 catalog drive: voltage input, back-EMF, armature Jeq.
-inline DriveParameters furuta_catalog_drive() {
-  DriveParameters d;
-  d.gain = furuta_catalog::kVoltageGain;
-  d.back_emf = furuta_catalog::kBackEmf;
-  d.armature = furuta_catalog::kJeq;
-  return d;
-}
+// DriveParameters and the Furuta catalog drive: peic/core/robot.hpp.
 
 class PhysicalModel : public DynamicsModelImpl<PhysicalModel> {
  public:

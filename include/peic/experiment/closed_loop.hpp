@@ -14,62 +14,13 @@
 #include <string>
 #include <vector>
 
-#include "peic/control/config.hpp"
 #include "peic/control/controller.hpp"
-#include "peic/dynamics/physical_model.hpp"
-#include "peic/gp/gp_model.hpp"
+#include "peic/control/controller_stack.hpp"
+#include "peic/experiment/config.hpp"
 #include "peic/sim/plant.hpp"
 #include "peic/sim/sensors.hpp"
 
 namespace peic::experiment {
-
-/// Joint names (model order, actuated first), drives and model coordinates of a robot.
-/// Model coordinates q (what every controller, model, GP and log uses) and joint
-/// coordinates theta (URDF/MJCF joints, encoders, LCM states): theta = J q,
-/// see peic/dynamics/coordinate_map.hpp. Inputs are joint torques/voltages on
-/// the actuated joints in both (J^T B = B).
-struct RobotDescription {
-  std::string robot;
-  std::vector<std::string> joints;
-  int num_actuated = 0;
-  std::vector<DriveParameters> drives;  ///< for the physical model (empty: torque input)
-  Eigen::MatrixXd joint_from_model;     ///< J, N x N (furuta: I; leg: theta3 absolute, top joint = q3 - q2)
-  Eigen::MatrixXd model_from_joint;     ///< J^-1
-
-  /// q = J^-1 theta; the same for velocities (J is constant).
-  Eigen::VectorXd to_model(const Eigen::VectorXd& joint) const { return model_from_joint * joint; }
-  /// theta = J q.
-  Eigen::VectorXd to_joint(const Eigen::VectorXd& model) const { return joint_from_model * model; }
-  /// Allocation-free q = J^-1 theta for the real-time path (sizes N).
-  void to_model(const VecNd& joint, VecNd& model) const noexcept {
-    const int N = static_cast<int>(model_from_joint.rows());
-    model.resize(N);
-    for (int i = 0; i < N; ++i) {
-      double s = 0.0;
-      for (int j = 0; j < N; ++j) s += model_from_joint(i, j) * joint[j];
-      model[i] = s;
-    }
-  }
-};
-/// "furuta": arm, pendulum, SRV02 catalog voltage drive, J = I;
-/// "leg": yaw, hip, top, torque, q3 = hip + top (absolute top-link angle).
-RobotDescription robot_description(const std::string& robot);
-
-/// The paper's nominal model by name: "furuta_n1", "furuta_n2", "leg_nominal".
-std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name);
-
-/// Everything a controller needs, owned together (models outlive the controller).
-struct ControllerStack {
-  std::unique_ptr<DynamicsModel> model;             ///< physical or nominal
-  std::unique_ptr<gp::GpModel> gp;                  ///< model: gp
-  std::unique_ptr<control::ResidualModel> residual; ///< model: gp
-  std::unique_ptr<control::BalanceController> controller;
-};
-/// Builds the controller of an experiment; paths are relative to repo_root.
-ControllerStack make_controller(const ExperimentConfig& cfg, const std::string& repo_root);
-/// Builds the plant and sensor model of an experiment.
-sim::MujocoPlant make_plant(const ExperimentConfig& cfg, const std::string& repo_root);
-sim::SensorOptions sensor_options(const ExperimentConfig& cfg);
 
 /// A host stall as the plant process meets it: from t_start the controller
 /// produces nothing for hold_periods + zero_periods periods; the plant holds the
@@ -86,7 +37,7 @@ struct RunOptions {
   double rate_hz = 400.0;
   double balance_loss_limit = 0.3;          ///< |q_u| (model coordinates) beyond this ends the run (fell)
   Eigen::VectorXd q0;                       ///< initial angles, model coordinates (empty: zeros)
-  Eigen::MatrixXd joint_from_model;         ///< J of theta = J q (empty: identity), from RobotDescription
+  Eigen::MatrixXd joint_from_model;         ///< J of theta = J q (empty: identity), from peic::RobotDescription
   std::vector<control::SumOfSines> excitation;  ///< optional input added to the controller's u (learning)
   bool stop_on_failure = true;
   std::vector<ControllerOutage> outages;    ///< optional host stalls (robustness tests)

@@ -42,7 +42,7 @@
 #include <string>
 #include <vector>
 
-#include "peic/control/config.hpp"
+#include "peic/experiment/config.hpp"
 #include "peic/dynamics/model.hpp"
 #include "peic/experiment/closed_loop.hpp"
 #include "peic/gp/gp_model.hpp"

@@ -6,7 +6,7 @@ add_executable(firmware_demo firmware_demo.cpp)
 target_link_libraries(firmware_demo PRIVATE peic::peic)
 
 # Every installed public header compiles in an outside project with the target that owns
-# it (core: peic::peic; sim/: peic::sim; lcm/: peic::lcm; experiment/: peic::experiment;
+# it (core/ and rt/: peic::core; gp/, dynamics/, control/: peic::peic; sim/: peic::sim; lcm/: peic::lcm; experiment/: peic::experiment;
 # the generated LCM types: peic::lcm_types): one translation unit per target includes all
 # of that target's headers, so the package is complete.
 file(GLOB_RECURSE _peic_headers RELATIVE ${peic_INCLUDE_DIR} ${peic_INCLUDE_DIR}/peic/*.hpp)
@@ -18,6 +18,9 @@ foreach(_h ${_peic_headers})
   if(_h MATCHES "^peic/lcm_types/(.*)$")
     set(_target peic::lcm_types)
     set(_include ${CMAKE_MATCH_1})
+  elseif(_h MATCHES "^peic/(core|rt)/")
+    set(_target peic::core)
+    set(_include ${_h})
   elseif(_h MATCHES "^peic/(sim|lcm|experiment)/")
     set(_target peic::${CMAKE_MATCH_1})
     set(_include ${_h})
