@@ -20,6 +20,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,10 +31,11 @@
 #include "peic/control/controller_stack.hpp"
 #include "peic/core/error.hpp"
 #include "peic/lcm/transport.hpp"
+#include "peic/rt/control_loop.hpp"
 #include "peic/rt/histogram.hpp"
 #include "peic/rt/mailbox.hpp"
-#include "peic/rt/periodic_clock.hpp"
 #include "peic/rt/realtime.hpp"
+#include "peic/rt/supervisor.hpp"
 
 namespace {
 
@@ -48,24 +50,6 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 
 const char* const kEndOfRun = "the plant ended the run";
-
-enum SafetyReason : int { kNone = 0, kStale = 1, kNonFinite = 2, kOutOfRange = 4, kPlantFault = 8 };
-
-const char* reason_name(int r) {
-  if (r & kNonFinite) return "non_finite";
-  if (r & kOutOfRange) return "out_of_range";
-  if (r & kPlantFault) return "plant_fault";
-  if (r & kStale) return "stale";
-  return "none";
-}
-
-const char* reason_text(int r) {
-  if (r & kNonFinite) return "non-finite reading in the state";
-  if (r & kOutOfRange) return "reading out of range (balance lost or velocity beyond the limit)";
-  if (r & kPlantFault) return "the plant reports a fault";
-  if (r & kStale) return "state is stale (plant silent)";
-  return "none";
-}
 
 // One step as the logger sees it (trivially copyable, fixed size).
 struct CycleRecord {
@@ -167,8 +151,6 @@ int main(int argc, char** argv) {
     const auto period_ns = static_cast<std::int64_t>(std::llround(T * 1e9));
     if (stale_ms_opt->count() == 0) stale_ms = clock_trigger ? stale_periods * T * 1e3 : 200.0;
     const auto stale_ns = static_cast<std::int64_t>(stale_ms * 1e6);
-    const auto grace_ns = static_cast<std::int64_t>(grace_s * 1e9);
-    const auto wait_first_ns = static_cast<std::int64_t>(wait_first_s * 1e9);
     const auto phase_lock_ns = static_cast<std::int64_t>(phase_lock_us * 1e3);
     status_every = std::max(1L, status_every);
 
@@ -301,9 +283,25 @@ int main(int argc, char** argv) {
       }
     }
 
-    // ---- the real-time loop ----
-    peic::rt::LatencyHistogram step_hist, wake_hist, age_hist;
-    peic::rt::PeriodicClock clock(period_ns);
+    // ---- the real-time loop: timing in rt::ControlLoop, safety in rt::Supervisor ----
+    peic::rt::MonotonicClock mono;
+    peic::rt::LoopOptions loop_opt;
+    loop_opt.period_ns = period_ns;
+    loop_opt.trigger = clock_trigger ? peic::rt::Trigger::kClock : peic::rt::Trigger::kState;
+    loop_opt.phase_lock_ns = phase_lock_ns;
+    loop_opt.state_wait_ns = stale_ns;
+    peic::rt::ControlLoop loop(loop_opt, mono);
+    peic::rt::SafetyOptions safety_opt;
+    safety_opt.stale_s = stale_ns * 1e-9;
+    safety_opt.grace_s = grace_s;
+    safety_opt.wait_first_s = wait_first_s;
+    safety_opt.velocity_limit = vel_limit;
+    // balance: |q_u| (model coordinates) within the config's limit; the actuated coordinates unbounded
+    safety_opt.position_limits = peic::VecNd::Constant(N, std::numeric_limits<double>::infinity());
+    for (int i = n; i < N; ++i) safety_opt.position_limits[i] = cfg.run.balance_loss_limit;
+    peic::rt::Supervisor supervisor(safety_opt, mono.now_ns());
+
+    peic::rt::LatencyHistogram age_hist;
     peic::lcm::StateSample s, last;
     std::uint64_t state_version = 0;
     bool have_state = false;
@@ -312,47 +310,33 @@ int main(int argc, char** argv) {
     reading.q.resize(N);
     reading.qd.resize(N);
     peic::control::Command cmd;
-    std::int64_t cycles = 0, steps = 0, misses = 0, safe_cycles = 0, safe_events = 0, no_new_state = 0;
-    int safety = kNone, safety_seen = kNone, exit_code = 0;
-    std::int64_t safety_since = 0;
-    const std::int64_t start_ns = peic::rt::monotonic_ns();
+    std::int64_t steps = 0;
+    int exit_code = 0;
     std::string exit_reason = "stopped by signal";
+    peic::rt::ExitCause exit_cause = peic::rt::ExitCause::kNone;
+    unsigned exit_reasons = 0;
+    bool ended = false;  // the plant ended the run
     // The first safety events, for the results (fixed size: the loop does not allocate).
     struct SafetyEvent {
       double t_s, reaction_ms, wake_late_ms;
-      int reason;
+      unsigned reason;
       std::int64_t cycles;
     };
     constexpr int kEventsKept = 16;
     SafetyEvent events[kEventsKept] = {};
     int end_states = 0;  // consecutive states flagged STATUS_END_OF_RUN
     peic::lcm::StateSample end_state;  // the newest of them
-    constexpr int kPhaseSamples = 40;
-    int phase_samples = 0;
-    std::int64_t phase_ref_ns = 0, phase_min_ns = 0;
-    clock.start();
-    while (!g_stop) {
-      std::int64_t wake_ns, deadline_ns;
-      bool fresh = false;
-      if (clock_trigger) {
-        wake_hist.record(clock.wait_next() * 1e-3);
-        wake_ns = peic::rt::monotonic_ns();
-        deadline_ns = clock.deadline_ns();
-        fresh = states.read_newer(s, &state_version);
-      } else {
-        const std::int64_t wait_from = peic::rt::monotonic_ns();
-        while (!g_stop && !(fresh = states.read_newer(s, &state_version))) {
-          const std::int64_t now = peic::rt::monotonic_ns();
-          if (now - wait_from > stale_ns) break;
-          const timespec ts = peic::rt::to_timespec(now + 20'000);
-          clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-        }
-        wake_ns = peic::rt::monotonic_ns();
-        deadline_ns = (fresh ? s.receive_ns : wake_ns) + period_ns;
-        if (fresh) wake_hist.record((wake_ns - s.receive_ns) * 1e-3);
-      }
-      if (g_stop) break;
-      ++cycles;
+    unsigned safety = peic::rt::kSafetyNone;
+
+    auto poll = [&](std::int64_t& receive_ns) {
+      if (!states.read_newer(s, &state_version)) return false;
+      receive_ns = s.receive_ns;
+      return true;
+    };
+    auto step = [&](const peic::rt::Cycle& c) {
+      using peic::rt::Reaction;
+      using peic::rt::StepResult;
+      bool fresh = c.fresh;
       if (fresh && s.valid && (s.status & peic::lcmt_robot_state::STATUS_END_OF_RUN)) {
         // The plant's end of run (its last state again): no reading to act on. The end when a
         // second one follows or the plant stays silent after it (below), so that one corrupted
@@ -360,110 +344,73 @@ int main(int argc, char** argv) {
         fresh = false;
         end_state = s;
         if (++end_states >= 2) {
-          exit_reason = kEndOfRun;
-          break;
+          ended = true;
+          return StepResult::kStop;
         }
       } else if (fresh) {
         end_states = 0;
       }
       if (fresh) {
-        // Phase lock: the plant and this loop run at the same rate on the same
-        // clock. Anchor our grid just after the plant's publications: on the
-        // first state, and again whenever one of the first kPhaseSamples
-        // states arrives earlier in the period (start-up delays make the first
-        // states late; the earliest arrival is the plant's own phase).
-        if (clock_trigger && phase_lock_ns > 0 && phase_samples <= kPhaseSamples) {
-          if (!have_state) phase_ref_ns = s.receive_ns;
-          std::int64_t d = (s.receive_ns - phase_ref_ns) % period_ns;
-          if (d > period_ns / 2) d -= period_ns;
-          if (d < -period_ns / 2) d += period_ns;
-          const bool earlier = d < phase_min_ns;
-          phase_min_ns = std::min(phase_min_ns, d);
-          if (!have_state || earlier) {
-            const std::int64_t anchor = phase_ref_ns + phase_min_ns + phase_lock_ns;
-            clock.start_at(anchor + ((wake_ns - anchor) / period_ns + 1) * period_ns);
-          }
-          ++phase_samples;
-        }
         last = s;
         have_state = true;
-      } else {
-        ++no_new_state;
       }
       if (!have_state) {
-        if (wake_ns - start_ns > wait_first_ns) {
-          exit_reason = "no state from the plant on " + state_ch + " within " + std::to_string(wait_first_ns / 1e9) + " s";
-          exit_code = 3;
-          break;
+        if (supervisor.before_first_state(c.wake_ns).reaction == Reaction::kExit) {
+          exit_cause = peic::rt::ExitCause::kNoFirstState;
+          return StepResult::kStop;
         }
-        continue;
+        return StepResult::kIdle;
       }
-      // safety checks on what the sensors gave
-      int reason = kNone;
-      const std::int64_t age_ns = wake_ns - last.receive_ns;
-      if (age_ns > stale_ns) reason |= kStale;
-      if (!last.valid) reason |= kNonFinite;
-      if (last.status & (peic::lcmt_robot_state::STATUS_PLANT_FAULT | peic::lcmt_robot_state::STATUS_SENSOR_FAULT))
-        reason |= kPlantFault;
-      if (last.valid) {
-        for (int i = 0; i < N; ++i) joint_q[i] = last.position[i];
-        rd.to_model(joint_q, model_q);
-        for (int i = n; i < N; ++i)
-          if (std::abs(model_q[i]) > cfg.run.balance_loss_limit) reason |= kOutOfRange;
-        for (int i = 0; i < N; ++i)
-          if (std::abs(last.velocity[i]) > vel_limit) reason |= kOutOfRange;
+      // safety checks on what the sensors gave (positions in model coordinates)
+      for (int i = 0; i < N; ++i) {
+        joint_q[i] = last.position[i];
+        joint_qd[i] = last.velocity[i];
       }
-      if ((reason & kStale) && end_states > 0) {  // silent after its end of run: not a dead plant
-        exit_reason = kEndOfRun;
-        break;
+      rd.to_model(joint_q, model_q);
+      peic::rt::StateView view;
+      view.receive_ns = last.receive_ns;
+      view.finite = last.valid;
+      view.plant_fault =
+          last.status & (peic::lcmt_robot_state::STATUS_PLANT_FAULT | peic::lcmt_robot_state::STATUS_SENSOR_FAULT);
+      view.q = &model_q;
+      view.qd = &joint_qd;
+      const std::int64_t age_ns = c.wake_ns - last.receive_ns;
+      const unsigned reasons = supervisor.assess(c.wake_ns, view);
+      if ((reasons & peic::rt::kStale) && end_states > 0) {  // silent after its end of run: not a dead plant
+        ended = true;
+        return StepResult::kStop;
       }
+      const peic::rt::Verdict v = supervisor.react(c.wake_ns, reasons);
+      safety = v.reasons;
       CycleRecord rec;
-      if (reason != kNone) {
-        if (safety == kNone) {
-          safety_since = wake_ns;
-          ++safe_events;
-        }
-        safety = reason;
-        safety_seen |= reason;
-        ++safe_cycles;
+      if (v.reaction == Reaction::kSafeStop || v.reaction == Reaction::kExit) {
         publish_command(last, peic::lcmt_robot_command::MODE_SAFE_STOP, nullptr);
-        if (safe_events <= kEventsKept) {
-          SafetyEvent& e = events[safe_events - 1];
+        if (supervisor.safe_events() <= kEventsKept) {
+          SafetyEvent& e = events[supervisor.safe_events() - 1];
           if (e.cycles++ == 0) {  // the event's first cycle: its reaction, on this process's clock
             e.t_s = last.utime * 1e-6;
-            e.reason = reason;
-            e.reaction_ms = (peic::rt::monotonic_ns() - last.receive_ns) * 1e-6;
-            e.wake_late_ms = clock_trigger ? (wake_ns - clock.planned_wake_ns()) * 1e-6 : 0.0;
+            e.reason = v.reasons;
+            e.reaction_ms = (mono.now_ns() - last.receive_ns) * 1e-6;
+            e.wake_late_ms = clock_trigger ? c.wake_late_ns() * 1e-6 : 0.0;
           }
         }
-        if (wake_ns - safety_since > grace_ns) {
-          exit_reason = std::string("safety: ") + reason_text(reason) + " for longer than the grace period";
-          exit_code = 3;
-          break;
+        if (v.reaction == Reaction::kExit) {  // one event longer than the grace period
+          exit_cause = v.exit_cause;
+          exit_reasons = v.reasons;
+          return StepResult::kStop;
         }
-      } else {
-        safety = kNone;
-        if (fresh || clock_trigger) {
-          // LCM states carry joint (encoder) coordinates; the controller works in model coordinates.
-          for (int i = 0; i < N; ++i) {
-            joint_q[i] = last.position[i];
-            joint_qd[i] = last.velocity[i];
-          }
-          rd.to_model(joint_q, reading.q);
-          rd.to_model(joint_qd, reading.qd);
-          reading.t = last.utime * 1e-6;
-          if (fresh) {
-            controller.step(reading, reading.t, cmd);
-            ++steps;
-            rec.stepped = true;
-          }
-          publish_command(last, peic::lcmt_robot_command::MODE_RUN, &cmd.u);
+      } else if (fresh || clock_trigger) {
+        // LCM states carry joint (encoder) coordinates; the controller works in model coordinates.
+        rd.to_model(joint_q, reading.q);
+        rd.to_model(joint_qd, reading.qd);
+        reading.t = last.utime * 1e-6;
+        if (fresh) {
+          controller.step(reading, reading.t, cmd);
+          ++steps;
+          rec.stepped = true;
         }
+        publish_command(last, peic::lcmt_robot_command::MODE_RUN, &cmd.u);
       }
-      const std::int64_t done_ns = peic::rt::monotonic_ns();
-      const double step_us = (done_ns - wake_ns) * 1e-3;
-      if (done_ns > deadline_ns) ++misses;
-      step_hist.record(step_us);
       age_hist.record(age_ns * 1e-3);
       // telemetry to the logger thread (drops and counts when it lags)
       const peic::control::ControllerData& d = controller.data();
@@ -472,8 +419,6 @@ int main(int argc, char** argv) {
       rec.N = N;
       rec.n = n;
       rec.m = m;
-      for (int i = 0; i < N; ++i) joint_q[i] = last.position[i];
-      rd.to_model(joint_q, model_q);
       for (int i = 0; i < N; ++i) {
         rec.q[i] = model_q[i];
         rec.qd[i] = reading.qd.size() == N ? reading.qd[i] : 0.0;
@@ -481,23 +426,39 @@ int main(int argc, char** argv) {
       }
       for (int i = 0; i < n; ++i) {
         rec.ref[i] = i < d.qa_ref.size() ? d.qa_ref[i] : 0.0;
-        rec.u[i] = safety == kNone && cmd.u.size() == n ? cmd.u[i] : 0.0;
+        rec.u[i] = safety == peic::rt::kSafetyNone && cmd.u.size() == n ? cmd.u[i] : 0.0;
       }
       for (int i = 0; i < m; ++i) rec.qe[i] = i < d.qe.size() ? d.qe[i] : 0.0;
-      rec.step_us = step_us;
-      rec.wake_us = clock_trigger ? (wake_ns - clock.planned_wake_ns()) * 1e-3 : (fresh ? (wake_ns - s.receive_ns) * 1e-3 : 0);
+      rec.step_us = (mono.now_ns() - c.wake_ns) * 1e-3;
+      rec.wake_us = c.fresh || clock_trigger ? c.wake_late_ns() * 1e-3 : 0.0;
       rec.age_us = age_ns * 1e-3;
-      rec.safety = safety;
+      rec.safety = static_cast<int>(safety);
       rec.saturated = cmd.saturated;
       rec.bem_ok = cmd.bem_ok;
-      rec.deadline_misses = misses;
-      rec.safe_stops = safe_events;
+      rec.deadline_misses = loop.deadline_misses();
+      rec.safe_stops = supervisor.safe_events();
       rec.bem_failures = d.bem_failures;
       ring->push(rec);
+      return StepResult::kDone;
+    };
+    loop.run(poll, step, g_stop);
+    if (ended) {
+      exit_reason = kEndOfRun;
+    } else if (exit_cause == peic::rt::ExitCause::kNoFirstState) {
+      exit_reason = "no state from the plant on " + state_ch + " within " + std::to_string(wait_first_s) + " s";
+      exit_code = 3;
+    } else if (exit_cause == peic::rt::ExitCause::kGraceExceeded) {
+      exit_reason = std::string("safety: ") + peic::rt::reason_text(exit_reasons) + " for longer than the grace period";
+      exit_code = 3;
     }
+    const std::int64_t cycles = loop.cycles(), misses = loop.deadline_misses();
+    const std::int64_t no_new_state = loop.cycles_without_fresh_state();
+    const std::int64_t safe_events = supervisor.safe_events(), safe_cycles = supervisor.safe_cycles();
+    const unsigned safety_seen = supervisor.reasons_seen();
+    const peic::rt::LatencyHistogram& step_hist = loop.step_us();
+    const peic::rt::LatencyHistogram& wake_hist = loop.wake_latency_us();
     // leave the robot safe: zero input, repeated so a lost datagram does not matter
     // (answering the plant's end-of-run state when that ended the run)
-    const bool ended = exit_reason == kEndOfRun;
     if (have_state || ended)
       for (int i = 0; i < 3; ++i)
         publish_command(ended ? end_state : last, peic::lcmt_robot_command::MODE_SHUTDOWN, nullptr);
@@ -549,7 +510,7 @@ int main(int argc, char** argv) {
       Json ev = Json::array();
       for (int i = 0; i < std::min<std::int64_t>(safe_events, kEventsKept); ++i) {
         const SafetyEvent& e = events[i];
-        ev.push_back({{"t_s", e.t_s}, {"reason", reason_name(e.reason)}, {"reaction_ms", e.reaction_ms},
+        ev.push_back({{"t_s", e.t_s}, {"reason", peic::rt::reason_name(e.reason)}, {"reaction_ms", e.reaction_ms},
                       {"wake_late_ms", e.wake_late_ms}, {"cycles", e.cycles}});
       }
       j["safety_events"] = ev;

@@ -4,6 +4,9 @@ project(peic_firmware_demo LANGUAGES CXX)
 find_package(peic 0.1 REQUIRED)
 add_executable(firmware_demo firmware_demo.cpp)
 target_link_libraries(firmware_demo PRIVATE peic::peic)
+# The same with peic's loop and supervisor and I/O of its own.
+add_executable(loop_demo loop_demo.cpp)
+target_link_libraries(loop_demo PRIVATE peic::peic)
 
 # Every installed public header compiles in an outside project with the target that owns
 # it (core/ and rt/: peic::core; gp/, dynamics/, control/: peic::peic; sim/: peic::sim; lcm/: peic::lcm; experiment/: peic::experiment;
