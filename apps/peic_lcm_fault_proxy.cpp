@@ -70,6 +70,13 @@ class Link {
       queue_.push_back({now, std::move(bytes)});
       return;
     }
+    // The window's first message, on the sender's clock: every peic type has utime first
+    // (int64, big-endian, after the 8-byte fingerprint).
+    if (window_first_utime_ < 0 && size >= 16) {
+      std::int64_t u = 0;
+      for (int i = 8; i < 16; ++i) u = static_cast<std::int64_t>((static_cast<std::uint64_t>(u) << 8) | bytes[i]);
+      window_first_utime_ = u;
+    }
     if (chance(f_.drop)) {
       ++c_.dropped;
       return;
@@ -121,6 +128,8 @@ class Link {
   }
 
   const Counts& counts() const { return c_; }
+  /// utime of the first message the faults applied to (-1: none yet).
+  std::int64_t window_first_utime() const { return window_first_utime_; }
   const std::string& channel() const { return channel_; }
 
  private:
@@ -135,12 +144,14 @@ class Link {
   bool held_ = false;
   Pending held_msg_;
   std::int64_t first_ns_ = -1;
+  std::int64_t window_first_utime_ = -1;
 };
 
 peic::cli::Json counts_json(const Link& l) {
   const Counts& c = l.counts();
   return {{"channel", l.channel()}, {"received", c.received}, {"forwarded", c.forwarded}, {"dropped", c.dropped},
-          {"duplicated", c.duplicated}, {"reordered", c.reordered}, {"flipped", c.flipped}, {"delayed", c.delayed}};
+          {"duplicated", c.duplicated}, {"reordered", c.reordered}, {"flipped", c.flipped}, {"delayed", c.delayed},
+          {"window_first_utime", l.window_first_utime() >= 0 ? peic::cli::Json(l.window_first_utime()) : peic::cli::Json()}};
 }
 
 }  // namespace

@@ -448,9 +448,14 @@ class FaultProxy(unittest.TestCase):
     def test_delay_of_4_periods_trips_the_stale_state_reaction(self):
         # From 1 s on every state 10 ms late (4 periods at 400 Hz): the delay's onset leaves a
         # 10 ms gap, above the controller's stale limit (2 periods), and control resumes after it.
+        # The onset on the plant's clock: the utime of the first delayed state (the proxy's window
+        # opens 1 s after the first state reached it, which may itself have come late); the
+        # event's t_s is the plant time of the last state before the gap.
         c, p, x = self.run_faults("--delay-ms", "10", "--direction", "state", "--after-s", "1", seconds=3)
-        stale = [e for e in c["safety_events"] if e["reason"] == "stale" and e["t_s"] >= 0.99]
-        self.assertTrue(stale, c["safety_events"])
+        onset = x["state"]["window_first_utime"] * 1e-6
+        self.assertGreater(onset, 0.9)
+        stale = [e for e in c["safety_events"] if e["reason"] == "stale" and onset - 4 * 0.0025 <= e["t_s"] < onset]
+        self.assertTrue(stale, f"onset t = {onset:.4f} s; {c['safety_events']}")
         self.assertFalse(p["diverged"], p["diverge_reason"])
 
     def test_flipped_bits_are_dropped_or_range_checked(self):
