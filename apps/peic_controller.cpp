@@ -401,7 +401,7 @@ int main(int argc, char** argv) {
         }
       } else if (fresh || clock_trigger) {
         // LCM states carry joint (encoder) coordinates; the controller works in model coordinates.
-        rd.to_model(joint_q, reading.q);
+        reading.q = model_q;  // q = J^-1 theta, computed for the supervisor above
         rd.to_model(joint_qd, reading.qd);
         reading.t = last.utime * 1e-6;
         if (fresh) {
