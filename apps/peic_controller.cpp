@@ -1,8 +1,11 @@
 // peic_controller: the control loop as its own process, against a plant
 // (simulated or real) over LCM.
 //
-//  * fixed rate on CLOCK_MONOTONIC against absolute deadlines (--trigger
-//    clock), or one step per new state (--trigger state, for lockstep runs);
+//  * compute on arrival (--trigger arrival, the default): a step as soon as the
+//    plant's state lands, the fixed-rate clock only as the watchdog for a
+//    missing state; or fixed rate on CLOCK_MONOTONIC against absolute
+//    deadlines (--trigger clock); or one step per new state and a long wait
+//    for it (--trigger state, for lockstep runs);
 //  * mlockall, stack prefault and SCHED_FIFO when permitted (--realtime);
 //  * the loop neither allocates, blocks on I/O nor logs to disk: states come
 //    from the receive thread through a lock-free mailbox, telemetry goes to a
@@ -67,10 +70,10 @@ struct CycleRecord {
 
 int main(int argc, char** argv) {
   peic::cli::App app("peic_controller", kUsage, kFooter);
-  std::string config, gp_model, trigger = "clock", rt_policy = "preferred", url = peic::lcm::kDefaultUrl;
+  std::string config, gp_model, trigger = "arrival", rt_policy = "preferred", url = peic::lcm::kDefaultUrl;
   std::string state_ch = "PEIC_STATE", cmd_ch = "PEIC_COMMAND", status_ch = "PEIC_STATUS";
   std::string log_csv, results, repo_arg, ready_file;
-  double bem_budget_ms = 0, phase_lock_us = 300.0, stale_periods = 2, stale_ms = 0, grace_s = 0.25;
+  double bem_budget_ms = 0, phase_lock_us = 300.0, arrival_slack_periods = 0.5, stale_periods = 2, stale_ms = 0, grace_s = 0.25;
   double wait_first_s = 10.0, vel_limit = 100.0, progress_s = 0.0;
   int priority = 80, cpu = -1;
   long status_every = 4;
@@ -85,14 +88,20 @@ int main(int argc, char** argv) {
                      "wall-clock budget of one BEM solve (0: none; default: the config's, none with --trigger state)")
           ->option_text("MS");
   app.add_option("--trigger", trigger,
-                 "clock: fixed rate on absolute deadlines (default); state: one step per new state (lockstep)")
-      ->option_text("clock|state")
-      ->check(peic::cli::one_of({"clock", "state"}));
+                 "arrival: step as soon as a state arrives, the clock as watchdog (default);\n"
+                 "clock: fixed rate on absolute deadlines; state: one step per new state (lockstep)")
+      ->option_text("arrival|clock|state")
+      ->check(peic::cli::one_of({"arrival", "clock", "state"}));
   app.add_option("--realtime", rt_policy, "ignore | preferred (default: try, warn once) | required (exit 1 without it)")
       ->option_text("POLICY")
       ->check(peic::cli::one_of({"ignore", "preferred", "required"}));
   app.add_option("--priority", priority, "SCHED_FIFO priority (default 80)")->option_text("N");
   app.add_option("--cpu", cpu, "pin the loop to CPU N")->option_text("N");
+  app.add_option("--arrival-slack", arrival_slack_periods,
+                 "arrival trigger: a state later than K periods after its due time -> a cycle without it\n"
+                 "(re-sends the last command; the state's age decides stale; default 0.5)")
+      ->option_text("K")
+      ->check(CLI::Range(0.0, 0.999));
   app.add_option("--phase-lock-us", phase_lock_us,
                  "clock trigger: wake US after the plant's state arrives (0: free-running; default 300)")
       ->option_text("US");
@@ -128,7 +137,7 @@ int main(int argc, char** argv) {
                  "{\"program\": \"peic_controller\", \"pid\": PID}")
       ->option_text("FILE");
   app.parse_or_exit(argc, argv);
-  const bool clock_trigger = trigger == "clock";
+  const bool lockstep = trigger == "state";
   const std::string repo = peic::cli::data_root(repo_arg);
 
   peic::rt::RealtimeOptions rt_opt;
@@ -141,7 +150,7 @@ int main(int argc, char** argv) {
     // Lockstep runs are deterministic: the plant waits, so the BEM's wall-clock
     // budget is off there unless asked for; its iteration budget still bounds it.
     if (bem_opt->count()) cfg.bem.time_budget_s = bem_budget_ms * 1e-3;
-    else if (!clock_trigger) cfg.bem.time_budget_s = 0.0;
+    else if (lockstep) cfg.bem.time_budget_s = 0.0;
     if (!gp_model.empty()) cfg.gp_model = peic::cli::absolute(gp_model);
     peic::control::ControllerStack stack = peic::control::make_controller(cfg, repo);
     peic::control::BalanceController& controller = *stack.controller;
@@ -149,7 +158,7 @@ int main(int argc, char** argv) {
     const peic::RobotDescription& rd = cfg.run.description;
     const double T = 1.0 / cfg.run.rate_hz;
     const auto period_ns = static_cast<std::int64_t>(std::llround(T * 1e9));
-    if (stale_ms_opt->count() == 0) stale_ms = clock_trigger ? stale_periods * T * 1e3 : 200.0;
+    if (stale_ms_opt->count() == 0) stale_ms = lockstep ? 200.0 : stale_periods * T * 1e3;
     const auto stale_ns = static_cast<std::int64_t>(stale_ms * 1e6);
     const auto phase_lock_ns = static_cast<std::int64_t>(phase_lock_us * 1e3);
     status_every = std::max(1L, status_every);
@@ -287,7 +296,10 @@ int main(int argc, char** argv) {
     peic::rt::MonotonicClock mono;
     peic::rt::LoopOptions loop_opt;
     loop_opt.period_ns = period_ns;
-    loop_opt.trigger = clock_trigger ? peic::rt::Trigger::kClock : peic::rt::Trigger::kState;
+    loop_opt.trigger = lockstep           ? peic::rt::Trigger::kState
+                       : trigger == "clock" ? peic::rt::Trigger::kClock
+                                            : peic::rt::Trigger::kArrival;
+    loop_opt.arrival_slack_ns = static_cast<std::int64_t>(arrival_slack_periods * period_ns);
     loop_opt.phase_lock_ns = phase_lock_ns;
     loop_opt.state_wait_ns = stale_ns;
     peic::rt::ControlLoop loop(loop_opt, mono);
@@ -328,8 +340,8 @@ int main(int argc, char** argv) {
     peic::lcm::StateSample end_state;  // the newest of them
     unsigned safety = peic::rt::kSafetyNone;
 
-    auto poll = [&](std::int64_t& receive_ns) {
-      if (!states.read_newer(s, &state_version)) return false;
+    auto poll = [&](std::int64_t& receive_ns, std::int64_t until_ns) {
+      if (!states.wait_newer(s, &state_version, until_ns)) return false;
       receive_ns = s.receive_ns;
       return true;
     };
@@ -391,7 +403,7 @@ int main(int argc, char** argv) {
             e.t_s = last.utime * 1e-6;
             e.reason = v.reasons;
             e.reaction_ms = (mono.now_ns() - last.receive_ns) * 1e-6;
-            e.wake_late_ms = clock_trigger ? c.wake_late_ns() * 1e-6 : 0.0;
+            e.wake_late_ms = c.wake_late_ns() * 1e-6;
           }
         }
         if (v.reaction == Reaction::kExit) {  // one event longer than the grace period
@@ -399,7 +411,7 @@ int main(int argc, char** argv) {
           exit_reasons = v.reasons;
           return StepResult::kStop;
         }
-      } else if (fresh || clock_trigger) {
+      } else if (fresh || !lockstep) {  // a cycle without a fresh state re-sends the last command
         // LCM states carry joint (encoder) coordinates; the controller works in model coordinates.
         reading.q = model_q;  // q = J^-1 theta, computed for the supervisor above
         rd.to_model(joint_qd, reading.qd);
@@ -430,7 +442,7 @@ int main(int argc, char** argv) {
       }
       for (int i = 0; i < m; ++i) rec.qe[i] = i < d.qe.size() ? d.qe[i] : 0.0;
       rec.step_us = (mono.now_ns() - c.wake_ns) * 1e-3;
-      rec.wake_us = c.fresh || clock_trigger ? c.wake_late_ns() * 1e-3 : 0.0;
+      rec.wake_us = c.wake_late_ns() * 1e-3;
       rec.age_us = age_ns * 1e-3;
       rec.safety = static_cast<int>(safety);
       rec.saturated = cmd.saturated;
@@ -504,6 +516,8 @@ int main(int argc, char** argv) {
       j["safety_seen"] = safety_seen;
       j["grace_s"] = grace_s;
       j["stale_ms"] = stale_ns * 1e-6;
+      if (loop_opt.trigger == peic::rt::Trigger::kArrival) j["arrival_slack_ms"] = loop_opt.arrival_slack_ns * 1e-6;
+      j["skipped_periods"] = loop.skipped_periods();
       // Each of the first events: plant time of the last state, the primary reason, the
       // time from that state's arrival to the first zero command, and how late this loop
       // woke for it (the host's share of that time).

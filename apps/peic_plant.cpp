@@ -173,6 +173,7 @@ int main(int argc, char** argv) {
     constexpr int kSent = 1024;
     std::vector<std::int64_t> sent_ns(kSent, 0);
     peic::rt::LatencyHistogram round_trip;
+    std::int64_t last_answered = -1;
     auto publish_state = [&](std::int64_t k) {
       sensors.sample(plant.q(), qm, qdm);
       msg.utime = k * period_us;
@@ -195,9 +196,13 @@ int main(int argc, char** argv) {
       // newest command; true if it answers state `answering` (or a later one)
       if (commands.read_newer(cmd, &cmd_version)) {
         last_cmd_ns = cmd.receive_ns;
-        if (cmd.sequence >= 0 && cmd.sequence <= answering && answering - cmd.sequence < kSent)
-          if (const std::int64_t t0 = sent_ns[cmd.sequence % kSent]; t0 > 0 && cmd.receive_ns >= t0)
+        // the first command echoing a state (a controller re-sends its last answer when no new
+        // state came: not a round trip of its own)
+        if (cmd.sequence > last_answered && cmd.sequence <= answering && answering - cmd.sequence < kSent)
+          if (const std::int64_t t0 = sent_ns[cmd.sequence % kSent]; t0 > 0 && cmd.receive_ns >= t0) {
             round_trip.record((cmd.receive_ns - t0) * 1e-3);
+            last_answered = cmd.sequence;
+          }
         for (int i = 0; i < n; ++i) u[i] = cmd.mode == peic::lcmt_robot_command::MODE_RUN ? cmd.input[i] : 0.0;
         ++commands_applied;
         status &= ~peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT;

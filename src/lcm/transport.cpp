@@ -96,6 +96,15 @@ void StateListener::on_message(const void* data, int size) {
     counters_.non_finite.fetch_add(1, std::memory_order_relaxed);
   }
   box_.write(out);
+  arrived_.ring();
+}
+
+bool StateListener::wait_newer(StateSample& out, std::uint64_t* version, std::int64_t until_ns) noexcept {
+  const std::uint32_t seen = arrived_.rings();  // before looking: a sample landing after this rings
+  if (box_.read_newer(out, version)) return true;
+  if (until_ns <= rt::monotonic_ns()) return false;
+  arrived_.wait(seen, until_ns);
+  return box_.read_newer(out, version);
 }
 
 CommandListener::CommandListener(Node& node, const std::string& channel, int expected_inputs, std::int32_t sender_id)

@@ -11,10 +11,13 @@ void LoopOptions::validate() const {
     if (!ok) throw std::invalid_argument(std::string("LoopOptions.") + field + ": " + what);
   };
   need(period_ns > 0, "period_ns", "must be > 0 (1e9 / rate_hz)");
+  need(arrival_slack_ns >= 0 && arrival_slack_ns < period_ns, "arrival_slack_ns",
+       "must be in [0, period_ns) (how late a state may be; half a period is a good start)");
   need(phase_lock_ns >= 0 && phase_lock_ns < period_ns, "phase_lock_ns", "must be in [0, period_ns) (0: free-running)");
   need(phase_lock_samples >= 1, "phase_lock_samples", "must be >= 1");
   need(state_wait_ns > 0, "state_wait_ns", "must be > 0 (the stale time: how long to wait for a state)");
   need(state_poll_ns > 0 && state_poll_ns <= state_wait_ns, "state_poll_ns", "must be in (0, state_wait_ns]");
+  need(max_wait_ns > 0, "max_wait_ns", "must be > 0 (how soon a waiting loop sees the stop flag)");
 }
 
 ControlLoop::ControlLoop(const LoopOptions& options, Clock& clock) : opt_((options.validate(), options)), clock_(clock) {}
@@ -24,13 +27,17 @@ void ControlLoop::wait_clock(Cycle& c) noexcept {
   c.planned_wake_ns = next_wake_ns_;
   c.wake_ns = clock_.now_ns();
   c.deadline_ns = c.planned_wake_ns + opt_.period_ns;
+  advance_grid(c.wake_ns);
+  wake_hist_.record(c.wake_late_ns() * 1e-3);
+}
+
+void ControlLoop::advance_grid(std::int64_t now_ns) noexcept {
   next_wake_ns_ += opt_.period_ns;
-  if (c.wake_ns >= next_wake_ns_) {  // overran whole periods: stay on the grid, skip them
-    const std::int64_t behind = (c.wake_ns - next_wake_ns_) / opt_.period_ns + 1;
+  if (now_ns >= next_wake_ns_) {  // overran whole periods: stay on the grid, skip them
+    const std::int64_t behind = (now_ns - next_wake_ns_) / opt_.period_ns + 1;
     skipped_ += behind;
     next_wake_ns_ += behind * opt_.period_ns;
   }
-  wake_hist_.record(c.wake_late_ns() * 1e-3);
 }
 
 // The plant and this loop run at the same rate on the same clock: anchor the

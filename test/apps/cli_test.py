@@ -257,11 +257,12 @@ class Json(unittest.TestCase):
             self.assertEqual(r.returncode, 3, r.stderr)
             c = read_strict(results)
             self.assertIn("no state", c["exit_reason"])
-            for key in ("step_us", "state_age_us"):
+            # the default trigger times its wake-up from a state's arrival: none arrived
+            for key in ("step_us", "state_age_us", "wake_latency_us"):
                 self.assertEqual(c[key]["count"], 0)
                 self.assertEqual({k: c[key][k] for k in ("mean", "p50", "p99", "p999", "max")},
                                  dict.fromkeys(("mean", "p50", "p99", "p999", "max")), key)
-            self.assertGreater(c["wake_latency_us"]["count"], 0)
+            self.assertGreater(c["cycles"], 0)  # the watchdog's cycles, each period
             r = subprocess.run([tool("peic_plant"), "--config", config("furuta_eic_physical.yaml"),
                                 "--lcm-url", lcm_url(free_port()), "--lockstep", "--duration", "5",
                                 "--watchdog-ms", "50", "--exit-after-silence", "0.3", "--summary", summary],

@@ -72,7 +72,7 @@ class Run:
             self.launch.start_logger(self.files["log.lcm"])
             self.ctl = self.launch.start(
                 "controller", [tool("peic_controller"), "--config", cfg, "--lcm-url", self.url,
-                               "--trigger", "state" if mode == "lockstep" else "clock",
+                               "--trigger", "state" if mode == "lockstep" else "arrival",
                                "--realtime", "preferred" if mode == "realtime" else "ignore",
                                "--log-csv", self.files["ctl.csv"], "--results", self.files["ctl.json"]]
                 + list(controller_args), log_path=self.files["ctl.err"]).proc

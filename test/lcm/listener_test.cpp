@@ -20,6 +20,7 @@
 
 #include "lcm_test_util.hpp"
 #include "peic/lcm/transport.hpp"
+#include "peic/rt/periodic_clock.hpp"
 
 namespace {
 
@@ -136,6 +137,32 @@ TEST(CommandListener, DropsNonFiniteAndWrongDimension) {
   ASSERT_TRUE(listener.read_newer(s, &v));
   EXPECT_DOUBLE_EQ(s.input[0], 1.25);
   EXPECT_FALSE(listener.read_newer(s, &v));
+  rx.stop();
+}
+
+// The real-time loop's wait for a state (rt::ControlLoop's kArrival): the receive
+// thread wakes it as the sample lands; without one it returns at its deadline.
+TEST(StateListener, WaitNewerWakesOnArrivalAndReturnsAtItsDeadlineWithoutOne) {
+  peic::lcm::Node rx(kUrl);
+  peic::lcm::StateListener listener(rx, "PEIC_LT_WAIT", 2);
+  rx.start();
+  peic::lcm::StateSample s;
+  std::uint64_t version = 0;
+  const std::int64_t until = peic::rt::monotonic_ns() + 2'000'000;
+  EXPECT_FALSE(listener.wait_newer(s, &version, until));
+  EXPECT_GE(peic::rt::monotonic_ns(), until);
+
+  bool got = false;
+  std::thread loop([&] {  // waits up to 60 s: only a lost wake-up would reach that
+    got = listener.wait_newer(s, &version, peic::rt::monotonic_ns() + 60'000'000'000);
+  });
+  const auto m = state(3, 1, 0.25);
+  ASSERT_EQ(rx.lcm().publish("PEIC_LT_WAIT", &m), 0);
+  loop.join();
+  ASSERT_TRUE(got);
+  EXPECT_EQ(s.sequence, 3);
+  EXPECT_EQ(s.position[0], 0.25);
+  EXPECT_FALSE(listener.wait_newer(s, &version, 0));  // nothing newer, and no wait
   rx.stop();
 }
 

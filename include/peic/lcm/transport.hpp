@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "peic/lcm/codec.hpp"
+#include "peic/rt/doorbell.hpp"
 #include "peic/rt/mailbox.hpp"
 
 namespace lcm {
@@ -134,6 +135,9 @@ class StateListener {
   StateListener(Node& node, const std::string& channel, int expected_joints, std::int32_t sender_id = -1);
   /// Newest sample newer than *version (real-time safe: no lock, no allocation).
   bool read_newer(StateSample& out, std::uint64_t* version) const noexcept { return box_.read_newer(out, version); }
+  /// The same, waiting for one until until_ns (CLOCK_MONOTONIC) when none is there: woken
+  /// by the receive thread as the sample lands (no lock, no allocation; a futex wait).
+  bool wait_newer(StateSample& out, std::uint64_t* version, std::int64_t until_ns) noexcept;
   const ListenerCounters& counters() const noexcept { return counters_; }
   /// Decodes, validates and filters one received message (LCM's receive thread).
   void on_message(const void* data, int size);
@@ -144,6 +148,7 @@ class StateListener {
   SequenceGate sequence_{false};
   lcmt_robot_state msg_;
   rt::LatestValue<StateSample> box_;
+  rt::Doorbell arrived_;
   ListenerCounters counters_;
 };
 

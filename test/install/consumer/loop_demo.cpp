@@ -24,8 +24,9 @@ int main() {
   control::EicController controller(control::RobotModel(nominal), cfg);
 
   rt::MonotonicClock clock;
-  rt::LoopOptions lo;          // 400 Hz on the clock
-  lo.phase_lock_ns = 0;        // this encoder is read, not pushed
+  rt::LoopOptions lo;               // 400 Hz
+  lo.trigger = rt::Trigger::kClock; // this encoder is read, not pushed: a clock, not arrivals
+  lo.phase_lock_ns = 0;
   rt::ControlLoop loop(lo, clock);
   rt::SafetyOptions so;
   so.grace_s = 0.05;
@@ -36,7 +37,7 @@ int main() {
   std::int64_t sampled_ns = t0;
   double amplifier = 0.0;
   long steps = 0, safe = 0;
-  auto read_encoder = [&](std::int64_t& receive_ns) {
+  auto read_encoder = [&](std::int64_t& receive_ns, std::int64_t /*until_ns: never waits*/) {
     const std::int64_t now = clock.now_ns();
     if (now - t0 > 500'000'000) return false;  // the encoder dies at 0.5 s
     s.t = (now - t0) * 1e-9;

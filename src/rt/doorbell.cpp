@@ -1,0 +1,45 @@
+#include "peic/rt/doorbell.hpp"
+
+#include <linux/futex.h>
+#include <sys/syscall.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <climits>
+
+namespace peic::rt {
+namespace {
+
+static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t) &&
+                  std::atomic<std::uint32_t>::is_always_lock_free,
+              "a futex word must be a plain 32-bit integer");
+
+std::uint32_t* word(std::atomic<std::uint32_t>& a) noexcept { return reinterpret_cast<std::uint32_t*>(&a); }
+
+}  // namespace
+
+void Doorbell::ring() noexcept {
+  rings_.fetch_add(1, std::memory_order_seq_cst);
+  // seq_cst on both sides: either this load sees the waiter, or the waiter's load sees the ring
+  if (waiters_.load(std::memory_order_seq_cst) != 0)
+    syscall(SYS_futex, word(rings_), FUTEX_WAKE | FUTEX_PRIVATE_FLAG, INT_MAX, nullptr, nullptr, 0);
+}
+
+bool Doorbell::wait(std::uint32_t seen, std::int64_t until_ns) noexcept {
+  waiters_.fetch_add(1, std::memory_order_seq_cst);
+  bool rang = rings_.load(std::memory_order_seq_cst) != seen;
+  if (!rang && until_ns > 0) {
+    timespec ts;
+    ts.tv_sec = static_cast<time_t>(until_ns / 1'000'000'000);
+    ts.tv_nsec = static_cast<long>(until_ns % 1'000'000'000);
+    // FUTEX_WAIT_BITSET: an absolute timeout on CLOCK_MONOTONIC; returns at once when the
+    // word is no longer `seen` (a ring between the load above and the call)
+    syscall(SYS_futex, word(rings_), FUTEX_WAIT_BITSET | FUTEX_PRIVATE_FLAG, seen, &ts, nullptr,
+            FUTEX_BITSET_MATCH_ANY);
+    rang = rings_.load(std::memory_order_acquire) != seen;
+  }
+  waiters_.fetch_sub(1, std::memory_order_relaxed);
+  return rang;
+}
+
+}  // namespace peic::rt
