@@ -332,19 +332,7 @@ int main(int argc, char** argv) {
         if (zeroed) ++watchdog_periods;
       }
       if (!diverged) {
-        const Eigen::VectorXd qj = plant.q();
-        if (!qj.allFinite() || !plant.qd().allFinite()) {
-          diverge_reason = "non-finite state";
-        } else {
-          const Eigen::VectorXd qm_true = rd.to_model(qj);
-          for (int i = n; i < N && diverge_reason.empty(); ++i)
-            if (std::abs(qm_true[i]) > balance_limit) diverge_reason = "lost balance: |q_u| > " + std::to_string(balance_limit) + " rad";
-          for (int i = 0; i < N && diverge_reason.empty(); ++i) {
-            double lo, hi;
-            if (plant.joint_range(i, lo, hi) && (qj[i] < lo + 1e-3 || qj[i] > hi - 1e-3))
-              diverge_reason = "left the joint range: joint " + std::to_string(i + 1);
-          }
-        }
+        diverge_reason = peic::sim::divergence(plant, rd.model_from_joint, balance_limit);
         if (!diverge_reason.empty()) {
           diverged = true;
           diverge_time = (k + 1) * T;

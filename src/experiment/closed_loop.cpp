@@ -148,16 +148,7 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
     log.qdd_true.row(k) = to_model(plant.qdd()).transpose();
 
     // failure checks on the true state (evaluation): balance on q_u, range on the joints
-    const Eigen::VectorXd thn = plant.q(), qn = to_model(thn);
-    std::string why;
-    if (!qn.allFinite()) why = "non-finite state";
-    for (int i = n; i < N && why.empty(); ++i)
-      if (std::abs(qn[i]) > opt.balance_loss_limit) why = "lost balance: |q_u| > " + std::to_string(opt.balance_loss_limit);
-    for (int i = 0; i < N && why.empty(); ++i) {
-      double lo, hi;  // MJCF joint range, 1 mrad margin: the run left the joint range
-      if (plant.joint_range(i, lo, hi) && (thn[i] < lo + 1e-3 || thn[i] > hi - 1e-3))
-        why = "left the joint range: coordinate " + std::to_string(i);
-    }
+    const std::string why = sim::divergence(plant, rs.model_from_joint, opt.balance_loss_limit);
     if (!why.empty()) {
       log.failed = true;
       log.fail_time = (k + 1) * T;

@@ -176,16 +176,7 @@ RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const R
     plant.set_input(u);
     plant.step(rs.substeps);
     log.qdd_true.row(k) = rs.to_model(plant.qdd()).transpose();
-    const Eigen::VectorXd thn = plant.q(), qn = rs.to_model(thn);
-    std::string why;
-    if (!qn.allFinite()) why = "non-finite state";
-    for (int i = n; i < N && why.empty(); ++i)
-      if (std::abs(qn[i]) > opt.balance_loss_limit) why = "lost balance";
-    for (int i = 0; i < N && why.empty(); ++i) {
-      double lo, hi;
-      if (plant.joint_range(i, lo, hi) && (thn[i] < lo + 1e-3 || thn[i] > hi - 1e-3))
-        why = "left the joint range: coordinate " + std::to_string(i);
-    }
+    const std::string why = sim::divergence(plant, rs.model_from_joint, opt.balance_loss_limit);
     if (!why.empty()) {
       log.failed = true;
       log.fail_time = (k + 1) * rs.T;

@@ -1,5 +1,8 @@
 #include "peic/sim/plant.hpp"
 
+#include <cmath>
+#include <cstdio>
+
 #include "peic/core/error.hpp"
 
 namespace peic::sim {
@@ -69,6 +72,26 @@ Eigen::VectorXd MujocoPlant::qdd() const {
   Eigen::VectorXd v(dof());
   for (int i = 0; i < dof(); ++i) v[i] = data_->qacc[dof_adr_[i]];
   return v;
+}
+
+std::string divergence(const MujocoPlant& plant, const Eigen::MatrixXd& model_from_joint, double balance_limit) {
+  const Eigen::VectorXd theta = plant.q();
+  if (!theta.allFinite() || !plant.qd().allFinite()) return "non-finite state";
+  const Eigen::VectorXd q = model_from_joint.size() ? Eigen::VectorXd(model_from_joint * theta) : theta;
+  char buf[96];
+  for (int i = plant.num_inputs(); i < q.size(); ++i)
+    if (std::abs(q[i]) > balance_limit) {
+      std::snprintf(buf, sizeof buf, "lost balance: |q_%d| > %g rad", i + 1, balance_limit);
+      return buf;
+    }
+  for (int i = 0; i < theta.size(); ++i) {
+    double lo, hi;
+    if (plant.joint_range(i, lo, hi) && (theta[i] < lo + 1e-3 || theta[i] > hi - 1e-3)) {
+      std::snprintf(buf, sizeof buf, "left the joint range: joint %d at %.4f rad, range [%g, %g]", i + 1, theta[i], lo, hi);
+      return buf;
+    }
+  }
+  return "";
 }
 
 }  // namespace peic::sim

@@ -50,4 +50,11 @@ class MujocoPlant {
   std::vector<int> joint_id_, qpos_adr_, dof_adr_, actuator_;
 };
 
+/// Why the plant's true state ends a run, or "" when it does not: a non-finite
+/// state; |q_u| > balance_limit for an unactuated model coordinate (q = J^-1 theta,
+/// model_from_joint = J^-1; empty: J = I); a joint within 1 mrad of its MJCF range.
+/// One check for every loop that steps a plant (peic_plant, the in-process closed
+/// loop, the learning pipeline's excitation).
+std::string divergence(const MujocoPlant& plant, const Eigen::MatrixXd& model_from_joint, double balance_limit);
+
 }  // namespace peic::sim
