@@ -2,9 +2,12 @@
 // eq. (20), EIC eqs. (3)-(6), PEIC eqs. (23)-(25), the exact-model error
 // dynamics of eq. (26) and the no-allocation guarantee of step().
 //
-// Eigen's malloc guard reports through eigen_assert, which is compiled out in
-// Release; as in test/dynamics/no_allocation_test.cpp it is routed to a flag
-// here, so the no-allocation check is on in every build type.
+// step() lives in the library (src/control/controller.cpp): its allocations are
+// counted by the interposed malloc family (test/support/alloc_counter.hpp: every
+// allocation of this thread, Eigen's, libstdc++'s, Ceres'), and Eigen's malloc
+// guard checks what this file inlines. The guard reports through eigen_assert,
+// compiled out in Release; as in test/dynamics/no_allocation_test.cpp it is
+// routed to a flag here, so that check is on in every build type.
 inline bool g_eigen_assert_failed = false;
 #define eigen_assert(x)                     \
   do {                                      \
@@ -19,6 +22,7 @@ inline bool g_eigen_assert_failed = false;
 #include <memory>
 #include <time.h>
 
+#include "alloc_counter.hpp"
 #include "peic/control/controller.hpp"
 #include "test_models.hpp"
 
@@ -342,6 +346,7 @@ TEST(Controller, StepDoesNotAllocate) {
   Command out;
   out.u.resize(2);
   g_eigen_assert_failed = false;
+  const std::uint64_t allocs_before = alloc_counter::thread_count();
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 0; k < 5; ++k) {
     e1.step(s2, 0.1 + 0.0025 * k, out);
@@ -350,7 +355,15 @@ TEST(Controller, StepDoesNotAllocate) {
     p2.step(s3, 0.1 + 0.005 * k, out);
   }
   Eigen::internal::set_is_malloc_allowed(true);
+  const std::uint64_t allocs = alloc_counter::thread_count() - allocs_before;
   EXPECT_FALSE(g_eigen_assert_failed) << "step() allocated (or an Eigen assertion failed)";
+  if (alloc_counter::available()) {
+    EXPECT_EQ(allocs, 0u) << "step() allocated";
+    // the counter itself sees an allocation in this build
+    const std::uint64_t before = alloc_counter::thread_count();
+    { auto p = std::make_unique<double[]>(1000); p[0] = 1.0; }
+    EXPECT_GT(alloc_counter::thread_count(), before);
+  }
   // the guard itself works in this build
   Eigen::internal::set_is_malloc_allowed(false);
   { Eigen::VectorXd heap(1000); heap.setZero(); }
@@ -358,6 +371,7 @@ TEST(Controller, StepDoesNotAllocate) {
   EXPECT_TRUE(g_eigen_assert_failed);
   g_eigen_assert_failed = false;
   // and again from a warm start (the Newton row solve runs in every step above: FakeResidual)
+  const std::uint64_t warm_before = alloc_counter::thread_count();
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 0; k < 5; ++k) {
     e1.step(s2, 0.2 + 0.0025 * k, out);
@@ -365,9 +379,41 @@ TEST(Controller, StepDoesNotAllocate) {
     p2.step(s3, 0.2 + 0.005 * k, out);
   }
   Eigen::internal::set_is_malloc_allowed(true);
+  if (alloc_counter::available()) EXPECT_EQ(alloc_counter::thread_count() - warm_before, 0u);
   EXPECT_FALSE(g_eigen_assert_failed);
   EXPECT_EQ(e2.data().steps, 10);
   EXPECT_TRUE(out.u.allFinite());
+}
+
+// One immutable ControllerModel, two workspaces: each run's state is its own
+// ControllerData, and interleaving two runs on one model changes neither.
+TEST(Controller, OneModelServesTwoRunsThroughTheirOwnData) {
+  LegNominal lm;
+  const RobotModel rm(lm);
+  ControllerConfig cfg = leg_config();
+  cfg.bem_derivative = BemDerivative::kFiltered;  // state carried from step to step
+  const ControllerModel model(rm, cfg, ControlLaw::kPeic);
+  ControllerData a, b;
+  reset(model, a);
+  reset(model, b);
+  PeicController alone_a(rm, cfg), alone_b(rm, cfg);
+  Command ua, ub, ra, rb;
+  VecNd q(3), qd(3);
+  for (int k = 0; k < 40; ++k) {
+    const double t = 0.005 * k;
+    q << 0.1 * std::sin(2 * t), 0.2 * std::cos(3 * t), 0.03 * std::sin(5 * t);
+    qd << 0.2 * std::cos(2 * t), -0.6 * std::sin(3 * t), 0.15 * std::cos(5 * t);
+    const SensorReading sa = reading(q, qd, t), sb = reading(-q, qd, t);  // two different runs
+    step(model, a, sa, t, ua);
+    step(model, b, sb, t, ub);
+    alone_a.step(sa, t, ra);
+    alone_b.step(sb, t, rb);
+    ASSERT_EQ(ua.u, ra.u) << "step " << k;
+    ASSERT_EQ(ub.u, rb.u) << "step " << k;
+  }
+  EXPECT_NE(a.qe_dot, b.qe_dot);
+  EXPECT_EQ(a.steps, 40);
+  EXPECT_EQ(alone_a.model().law, ControlLaw::kPeic);
 }
 
 TEST(Controller, SaturatesAndReports) {
