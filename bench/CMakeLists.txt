@@ -1,7 +1,8 @@
 # peic_bench: one Google Benchmark executable from every bench/*.cpp.
 #   ninja -C build peic_bench && ./build/bench/peic_bench --benchmark_filter=Gp
-# PEIC_NATIVE compiles the benchmark (and so the header-inline GP query path) with
-# -march=native; the library itself keeps the default flags (see the note below).
+# PEIC_NATIVE compiles the benchmark's own code with -march=native; the GP queries and
+# the control step are the library's (src/gp/predict.cpp, src/control/controller.cpp),
+# compiled with its default flags whatever the bench is compiled with.
 option(PEIC_NATIVE "Compile peic_bench with -march=native" OFF)
 file(GLOB PEIC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(NOT TARGET peic_experiment_lib)
