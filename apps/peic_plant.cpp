@@ -288,8 +288,7 @@ int main(int argc, char** argv) {
             break;
           }
         }
-        plant.set_input(u);
-        plant.step(substeps);
+        peic::sim::step_period(plant, substeps, [&](int) -> const Eigen::VectorXd& { return u; });
       } else {
         // realtime: one physics step per timestep of wall time; the newest
         // command takes effect at the next physics step after it arrives.
@@ -297,7 +296,7 @@ int main(int argc, char** argv) {
         // the wall clock and states go out on the same grid every period; only
         // a host stall (above) pauses the grid, by whole periods.
         bool zeroed = false;
-        for (int j = 0; j < substeps; ++j) {
+        peic::sim::step_period(plant, substeps, [&](int j) -> const Eigen::VectorXd& {
           const std::int64_t target = t_start_ns + (k * substeps + j + 1) * substep_ns;
           if (peic::rt::monotonic_ns() < target) peic::rt::sleep_until_ns(target);
           const std::int64_t late_ns = peic::rt::monotonic_ns() - target;
@@ -326,9 +325,8 @@ int main(int argc, char** argv) {
           in_stall = stalled && !pause_on_stall;
           take_command(k);
           zeroed |= watchdog();
-          plant.set_input(u);
-          plant.step(1);
-        }
+          return u;
+        });
         if (zeroed) ++watchdog_periods;
       }
       if (!diverged) {

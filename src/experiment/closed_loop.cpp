@@ -138,12 +138,7 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
 
     // zero-order hold over the control period, after the latency
     const int delay = opt.input_delay_substeps;  // in [0, substeps] (RunSetup)
-    if (delay > 0) {
-      plant.set_input(u_prev);
-      plant.step(delay);
-    }
-    plant.set_input(u);
-    if (substeps > delay) plant.step(substeps - delay);
+    sim::step_period(plant, substeps, [&](int j) -> const Eigen::VectorXd& { return j < delay ? u_prev : u; });
     u_prev = u;
     log.qdd_true.row(k) = to_model(plant.qdd()).transpose();
 

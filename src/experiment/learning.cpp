@@ -173,8 +173,7 @@ RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const R
     log.qd_meas.row(k) = rs.to_model(thdm).transpose();
     log.u.row(k) = u.transpose();
     log.steps = k + 1;
-    plant.set_input(u);
-    plant.step(rs.substeps);
+    sim::step_period(plant, rs.substeps, [&](int) -> const Eigen::VectorXd& { return u; });
     log.qdd_true.row(k) = rs.to_model(plant.qdd()).transpose();
     const std::string why = sim::divergence(plant, rs.model_from_joint, opt.balance_loss_limit);
     if (!why.empty()) {

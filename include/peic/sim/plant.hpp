@@ -50,6 +50,20 @@ class MujocoPlant {
   std::vector<int> joint_id_, qpos_adr_, dof_adr_, actuator_;
 };
 
+/// One control period of the plant, the stepping core of every loop that runs one
+/// (peic_plant, the in-process closed loop, the learning pipeline's excitation):
+/// `substeps` physics steps, each with the input input_at(j) returns for substep
+/// j = 0 .. substeps - 1 held over it (zero-order hold). The closed loop's latency is the
+/// previous input for the first substeps; the real-time plant paces the wall clock and
+/// takes the newest command in input_at before each substep.
+template <class InputAt>
+void step_period(MujocoPlant& plant, int substeps, InputAt&& input_at) {
+  for (int j = 0; j < substeps; ++j) {
+    plant.set_input(input_at(j));
+    plant.step(1);
+  }
+}
+
 /// Why the plant's true state ends a run, or "" when it does not: a non-finite
 /// state; |q_u| > balance_limit for an unactuated model coordinate (q = J^-1 theta,
 /// model_from_joint = J^-1; empty: J = I); a joint within 1 mrad of its MJCF range.
