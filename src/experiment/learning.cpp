@@ -155,7 +155,7 @@ RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const R
   const RunSetup rs(plant, sensors, opt, "open-loop excitation");
   RunLog log = rs.make_log();
   rs.start(plant, sensors, opt);
-  const int N = rs.N, n = rs.n;
+  const int n = rs.n;
   Eigen::VectorXd thm, thdm, u(n);
   for (int k = 0; k < rs.K; ++k) {
     const double t = k * rs.T;
