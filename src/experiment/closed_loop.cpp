@@ -83,7 +83,7 @@ void RunSetup::start(sim::MujocoPlant& plant, sim::SensorModel& sensors, const R
 RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
                        const RunOptions& opt) {
   const RunSetup rs(plant, sensors, opt, "run_closed_loop");
-  const int N = rs.N, n = rs.n, K = rs.K, substeps = rs.substeps;
+  const int n = rs.n, K = rs.K, substeps = rs.substeps;
   const double T = rs.T;
   auto to_model = [&rs](const Eigen::VectorXd& th) { return rs.to_model(th); };
   RunLog log = rs.make_log();
