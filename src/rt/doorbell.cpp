@@ -2,10 +2,11 @@
 
 #include <linux/futex.h>
 #include <sys/syscall.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <climits>
+
+#include "peic/rt/periodic_clock.hpp"
 
 namespace peic::rt {
 namespace {
@@ -28,12 +29,10 @@ void Doorbell::ring() noexcept {
 bool Doorbell::wait(std::uint32_t seen, std::int64_t until_ns) noexcept {
   waiters_.fetch_add(1, std::memory_order_seq_cst);
   bool rang = rings_.load(std::memory_order_seq_cst) != seen;
-  if (!rang && until_ns > 0) {
-    timespec ts;
-    ts.tv_sec = static_cast<time_t>(until_ns / 1'000'000'000);
-    ts.tv_nsec = static_cast<long>(until_ns % 1'000'000'000);
-    // FUTEX_WAIT_BITSET: an absolute timeout on CLOCK_MONOTONIC; returns at once when the
-    // word is no longer `seen` (a ring between the load above and the call)
+  if (!rang) {
+    const timespec ts = to_timespec(until_ns);
+    // FUTEX_WAIT_BITSET: an absolute timeout on CLOCK_MONOTONIC (a past one returns at once);
+    // returns at once too when the word is no longer `seen` (a ring between the load above and the call)
     syscall(SYS_futex, word(rings_), FUTEX_WAIT_BITSET | FUTEX_PRIVATE_FLAG, seen, &ts, nullptr,
             FUTEX_BITSET_MATCH_ANY);
     rang = rings_.load(std::memory_order_acquire) != seen;
