@@ -392,6 +392,7 @@ TEST(Controller, OneModelServesTwoRunsThroughTheirOwnData) {
   const RobotModel rm(lm);
   ControllerConfig cfg = leg_config();
   cfg.bem_derivative = BemDerivative::kFiltered;  // state carried from step to step
+  cfg.bem.time_budget_s = 0;  // a CPU-time cut-off would make the four solves differ by load
   const ControllerModel model(rm, cfg, ControlLaw::kPeic);
   ControllerData a, b;
   reset(model, a);
