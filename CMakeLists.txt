@@ -66,7 +66,23 @@ target_compile_definitions(peic_core PUBLIC PEIC_VERSION="${PROJECT_VERSION}")
 # ---- core library peic::peic: gp/, dynamics/, control/, rt/ (no MuJoCo, no LCM) ----
 file(GLOB PEIC_CORE_SOURCES CONFIGURE_DEPENDS
   src/dynamics/*.cpp src/gp/*.cpp src/control/*.cpp)
+# The GP query kernels for each ISA the library dispatches to at run time (src/gp/predict.cpp);
+# elsewhere than x86-64 only the portable path is built.
+set(PEIC_X86_64 OFF)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(PEIC_X86_64 ON)
+  set_source_files_properties(src/gp/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  # -Wno-maybe-uninitialized: GCC 12's own avx512fintrin.h (_mm512_undefined_* in the
+  # intrinsics' definitions, GCC bug 105593, fixed in GCC 13), not this code
+  set_source_files_properties(src/gp/kernels_avx512.cpp PROPERTIES
+    COMPILE_OPTIONS "-mavx512f;-mavx2;-mfma;-Wno-maybe-uninitialized")
+else()
+  list(FILTER PEIC_CORE_SOURCES EXCLUDE REGEX "src/gp/kernels_avx")
+endif()
 add_library(peic STATIC ${PEIC_CORE_SOURCES})
+if(NOT PEIC_X86_64)
+  target_compile_definitions(peic PRIVATE PEIC_GP_NO_SIMD=1)
+endif()
 add_library(peic::peic ALIAS peic)
 set_target_properties(peic PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME peic)
 target_include_directories(peic PUBLIC

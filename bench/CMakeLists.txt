@@ -10,6 +10,14 @@ if(NOT TARGET peic_experiment_lib)
 endif()
 add_executable(peic_bench ${PEIC_BENCH_SOURCES})
 target_link_libraries(peic_bench PRIVATE peic::peic benchmark::benchmark peic_alloc_counter)
+# The in-run reference of BM_GpMean/BM_GpMeanVar (native/gp_reference.hpp): Eigen compiled
+# for this host, in a shared library whose symbols (Eigen's instantiations among them) stay
+# hidden, so the library and the benchmark keep their own default-flag code.
+add_library(peic_bench_native SHARED native/gp_reference.cpp)
+target_link_libraries(peic_bench_native PRIVATE Eigen3::Eigen)
+target_compile_options(peic_bench_native PRIVATE -march=native -Wno-maybe-uninitialized)  # GCC bug 105593
+set_target_properties(peic_bench_native PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_link_libraries(peic_bench PRIVATE peic_bench_native)
 # The control benchmarks build their controllers and record their sensor inputs with the
 # experiment helpers (make_controller, make_plant, run_closed_loop: MuJoCo).
 if(TARGET peic_experiment_lib)

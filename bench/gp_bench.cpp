@@ -1,8 +1,12 @@
 // GP query and training benchmarks (one thread).
-//   BM_GpMean/<M>, BM_GpMeanVar/<M>: one query, one channel, input dimension 9. Each call is
-//     timed on its own with std::chrono::steady_clock inside the loop (the ~20 ns clock
-//     overhead is included); counters p50_us, p99_us, max_us are per-call percentiles over
-//     the 200000 calls; the queries cycle through 1024 random points.
+//   BM_GpMean/<M>, BM_GpMeanVar/<M>: one query, one channel, input dimension 9, A/B in one run
+//     against the in-run reference (native/gp_reference.hpp: straightforward Eigen compiled
+//     with -march=native): each iteration times peic's query and the reference's on the same
+//     point, in alternating order, each call on its own with std::chrono::steady_clock (the
+//     ~20 ns clock overhead is in both); the queries cycle through 1024 random points.
+//     Counters: p50_us, p99_us, max_us (peic), ref_p50_us, ref_p99_us (the reference),
+//     ratio_p50 = p50 / ref_p50 and ratio_mean (means), max_abs_diff (peic vs reference, mean
+//     and variance); the label names the kernels (gp::kernel_isa()) and the reference's ISA.
 //   BM_GpVfeTrain: sparse VFE training (hyperparameters optimized, M = 256 inducing inputs
 //     chosen from the data) on N = 20000 points of dimension 9; one iteration, wall time.
 #include <benchmark/benchmark.h>
@@ -11,8 +15,10 @@
 #include <chrono>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
+#include "native/gp_reference.hpp"
 #include "peic/gp/predict.hpp"
 #include "peic/gp/train.hpp"
 
@@ -51,37 +57,87 @@ GpModel model_with_basis(int M) {
   return fit(X, Y, o);
 }
 
-void report(benchmark::State& state, std::vector<double>& t) {
+struct Percentiles {
+  double p50, p99, max, mean;
+};
+
+Percentiles percentiles(std::vector<double>& t) {
   std::sort(t.begin(), t.end());
   const auto at = [&](double q) { return t[static_cast<std::size_t>(q * (t.size() - 1))]; };
-  state.counters["p50_us"] = at(0.50);
-  state.counters["p99_us"] = at(0.99);
-  state.counters["max_us"] = t.back();
+  double sum = 0;
+  for (double v : t) sum += v;
+  return {at(0.50), at(0.99), t.back(), sum / static_cast<double>(t.size())};
 }
 
 template <bool kVar>
 void run(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
   const int M = static_cast<int>(state.range(0));
   const GpModel model = model_with_basis(M);
+  const GpChannel& ch = model.channel(0);
   GpWorkspace ws(model);
+  peic::bench::native::GpChannelView view;
+  view.M = M;
+  view.nx = kDim;
+  view.basis = ch.basis.data();
+  view.sqrt_w = ch.sqrt_w.data();
+  view.x_offset = model.x_offset().data();
+  view.alpha = ch.alpha.data();
+  view.var_factor = ch.var_factor.data();
+  view.prior_mean = ch.prior_mean;
+  view.signal_var = ch.hyper.signal_var;
+  std::vector<double> ref_e(M), ref_t(M);
   Eigen::MatrixXd Q = Eigen::MatrixXd::Random(kDim, 1024);
   Eigen::VectorXd mean(1), var(1);
-  std::vector<double> t;
+  std::vector<double> t, tr;
   t.reserve(kCalls);
+  tr.reserve(kCalls);
+  double diff = 0.0;
   int k = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
+  const auto ours = [&] {
+    const auto t0 = Clock::now();
     if constexpr (kVar)
       predict(model, ws, Q.col(k), mean, var);
     else
       predict_mean(model, ws, Q.col(k), mean);
     benchmark::DoNotOptimize(mean.data());
     benchmark::DoNotOptimize(var.data());
-    const auto t1 = std::chrono::steady_clock::now();
-    t.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    t.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  };
+  double ref_mean = 0.0, ref_var = 0.0;
+  const auto reference = [&] {
+    const auto t0 = Clock::now();
+    if constexpr (kVar)
+      ref_mean = peic::bench::native::mean_var(view, Q.col(k).data(), ref_e.data(), ref_t.data(), ref_var);
+    else
+      ref_mean = peic::bench::native::mean(view, Q.col(k).data(), ref_e.data());
+    benchmark::DoNotOptimize(ref_mean);
+    benchmark::DoNotOptimize(ref_var);
+    tr.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  };
+  for (auto _ : state) {
+    if (k & 1) {
+      ours();
+      reference();
+    } else {
+      reference();
+      ours();
+    }
+    diff = std::max(diff, std::abs(mean[0] - ref_mean));
+    if constexpr (kVar) diff = std::max(diff, std::abs(var[0] - ref_var));
     k = (k + 1) & 1023;
   }
-  report(state, t);
+  const Percentiles p = percentiles(t), r = percentiles(tr);
+  state.counters["p50_us"] = p.p50;
+  state.counters["p99_us"] = p.p99;
+  state.counters["max_us"] = p.max;
+  state.counters["ref_p50_us"] = r.p50;
+  state.counters["ref_p99_us"] = r.p99;
+  state.counters["ratio_p50"] = p.p50 / r.p50;
+  state.counters["ratio_mean"] = p.mean / r.mean;
+  state.counters["max_abs_diff"] = diff;
+  state.SetLabel(std::string("peic ") + kernel_isa_name(kernel_isa()) + " vs Eigen -march=native (" +
+                 peic::bench::native::isa() + ")");
 }
 
 void BM_GpMean(benchmark::State& state) { run<false>(state); }

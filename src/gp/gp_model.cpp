@@ -27,6 +27,20 @@ SparseMethod sparse_method_from_string(const std::string& s) {
 
 namespace {
 bool finite(const Eigen::MatrixXd& m) { return m.allFinite(); }
+
+/// F's lower triangle as GpChannel::var_panels: for each panel of kVarPanel columns j.., the
+/// blocks of kVarPanel rows i >= j, each column-major; zeros above the diagonal and beyond M.
+Eigen::VectorXd var_panels(const Eigen::MatrixXd& F) {
+  constexpr int P = kVarPanel;
+  const int M = static_cast<int>(F.rows()), Mp = padded_basis(M), nb = Mp / P;
+  Eigen::VectorXd out(static_cast<Eigen::Index>(nb) * (nb + 1) / 2 * P * P);
+  Eigen::Index n = 0;
+  for (int j = 0; j < Mp; j += P)
+    for (int i = j; i < Mp; i += P)
+      for (int k = j; k < j + P; ++k)
+        for (int r = i; r < i + P; ++r) out[n++] = (r < M && k < M && r >= k) ? F(r, k) : 0.0;
+  return out;
+}
 }  // namespace
 
 GpModel::GpModel(GpModelMeta meta, std::vector<GpChannel> channels)
@@ -64,6 +78,7 @@ GpModel::GpModel(GpModelMeta meta, std::vector<GpChannel> channels)
         !std::isfinite(ch.prior_mean) || !std::isfinite(ch.jitter))
       throw Error(where + "non-finite model data");
     max_basis_ = std::max(max_basis_, static_cast<int>(M));
+    channels_[c].var_panels = var_panels(ch.var_factor);
   }
 }
 

@@ -2,6 +2,8 @@
 // and checks it predicts exactly what the same model loaded from its .gpm does.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "gp_fixture_model.hpp"
 #include "peic/gp/export_header.hpp"
 #include "peic/gp/model_file.hpp"
@@ -12,6 +14,24 @@ namespace fm = peic_test::fixture_model;
 
 static_assert(fm::kInputDim == 2 && fm::kNumOutputs == 2, "exported sizes are compile-time constants");
 static_assert(fm::kModel.channels[0].num_basis == 60, "exported model is constexpr data");
+
+namespace {
+/// sum_j |alpha_j e_j|: what the mean's rounding scales with (the kernels of the library, chosen
+/// for the CPU, and the header's plain Eigen sum in different orders). eq. (14)
+double mean_condition(const GpModel& m, int c, const double* x) {
+  const GpChannel& ch = m.channel(c);
+  double s = 0;
+  for (int j = 0; j < ch.num_basis(); ++j) {
+    double d = 0;
+    for (int i = 0; i < m.input_dim(); ++i) {
+      const double t = ch.basis(j, i) - ch.sqrt_w[i] * (x[i] - m.x_offset()[i]);
+      d += t * t;
+    }
+    s += std::abs(ch.alpha[j]) * std::exp(-0.5 * d);
+  }
+  return s;
+}
+}  // namespace
 
 TEST(GpHeaderExport, SamePredictionsAsTheModelFile) {
   const GpModel m = load_model(PEIC_GP_FIXTURE_MODEL);
@@ -24,9 +44,10 @@ TEST(GpHeaderExport, SamePredictionsAsTheModelFile) {
     for (int c = 0; c < 2; ++c) {
       double sm = 0, sv = 0;
       static_predict(fm::kModel, c, x, scratch, &sm, &sv);
-      EXPECT_NEAR(sm, mean[c], 1e-12 * (1 + std::abs(mean[c])));
+      const double tol = 1e-13 * (1 + mean_condition(m, c, x));
+      EXPECT_NEAR(sm, mean[c], tol);
       EXPECT_NEAR(sv, var[c], 1e-12 * (1 + var[c]));
-      EXPECT_NEAR(static_predict_mean(fm::kModel, c, x, scratch), mean[c], 1e-12 * (1 + std::abs(mean[c])));
+      EXPECT_NEAR(static_predict_mean(fm::kModel, c, x, scratch), mean[c], tol);
     }
   }
   EXPECT_EQ(std::string(fm::kOutputNames[1]), "hu");

@@ -23,6 +23,10 @@ namespace peic::gp {
 
 /// Largest input dimension a model may have (fixed-size stack buffers in predict_mean_channel).
 inline constexpr int kMaxInputDim = 64;
+/// Block size of GpChannel::var_panels; basis counts are padded to a multiple of it there.
+inline constexpr int kVarPanel = 8;
+/// M rounded up to a multiple of kVarPanel.
+constexpr int padded_basis(int M) { return (M + kVarPanel - 1) / kVarPanel * kVarPanel; }
 
 enum class SparseMethod : std::uint32_t { kNone = 0, kSoD = 1, kVfe = 2 };
 const char* to_string(SparseMethod m);
@@ -38,6 +42,10 @@ struct GpChannel {
   Eigen::MatrixXd basis;         ///< M x nx, row j = sqrt(W) (x_j - x_offset); column-major
   Eigen::VectorXd alpha;         ///< M, sf2 * (K^-1 Y)                         eq. (14)
   Eigen::MatrixXd var_factor;    ///< M x M lower triangular F, sf2 L^-1; var = sf2 - |F e|^2   eq. (14)
+  /// F's lower triangle in kVarPanel x kVarPanel blocks, the order the SIMD variance kernels
+  /// read it (one contiguous stream). Derived from var_factor by GpModel's constructor,
+  /// never stored in a model file; a value given here is replaced.
+  Eigen::VectorXd var_panels;
   double jitter = 0.0;           ///< diagonal jitter added to make K positive definite
   double log_marginal_likelihood = 0.0;  ///< LML (exact, SoD subset) or VFE bound, raw units
   int num_basis() const { return static_cast<int>(alpha.size()); }
@@ -89,12 +97,12 @@ class GpWorkspace {
       : dx(model.input_dim()),
         u(model.input_dim()),
         e(model.max_basis()),
-        t(model.max_basis()),
+        t(padded_basis(model.max_basis())),
         d_fixed(model.max_basis(), model.num_outputs()) {}
   Eigen::VectorXd dx;  ///< x - x_offset
   Eigen::VectorXd u;   ///< sqrt(W)(x - x_offset)
   Eigen::VectorXd e;   ///< exp(-1/2 |u - b_j|^2)
-  Eigen::VectorXd t;   ///< scratch
+  Eigen::VectorXd t;   ///< scratch, padded_basis(M) entries
   // fix_inputs / mean_free (predict.hpp): queries in which only a few inputs change
   Eigen::MatrixXd d_fixed;      ///< M x channels: |u - b_j|^2 over the fixed inputs
   int free_idx[kMaxInputDim] = {};  ///< the inputs that change

@@ -3,8 +3,8 @@
 // Inputs bind to Eigen::Ref without a copy when contiguous (VectorXd,
 // fixed-size Matrix<double, n, 1>, Map, a column segment); a non-contiguous
 // expression would make Ref allocate a temporary - pass contiguous storage.
-// The kernels (portable Eigen, or AVX2 + FMA chosen at run time) live in
-// src/gp/predict.cpp, compiled with the library's own flags.
+// The kernels (portable Eigen, or AVX2 + FMA or AVX-512F chosen at run time) live in
+// src/gp/, each compiled for its own ISA; the results differ between them by rounding only.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,6 +14,21 @@
 #include "peic/gp/gp_model.hpp"
 
 namespace peic::gp {
+
+/// The instruction set of the query kernels.
+enum class KernelIsa { kPortable, kAvx2, kAvx512 };
+
+/// The kernels the queries use: the widest this CPU has (AVX-512F, else AVX2 + FMA, else
+/// portable Eigen), unless the environment variable PEIC_GP_KERNELS (portable | avx2 |
+/// avx512) names another the CPU has. Chosen once, at the first call.
+KernelIsa kernel_isa() noexcept;
+
+/// Uses `isa` from now on (A/B comparisons, tests); false (nothing changed) if this CPU or
+/// build lacks it. Not to be called while another thread queries.
+bool set_kernel_isa(KernelIsa isa) noexcept;
+
+/// "portable", "avx2", "avx512".
+const char* kernel_isa_name(KernelIsa isa) noexcept;
 
 namespace detail {
 /// Mean of one channel at the scaled input in ws (ws.dx set): the basis exponentials into ws.e.
