@@ -1,14 +1,15 @@
 // Control benchmarks (one thread), fixtures in control_fixture.hpp.
 //   BM_ControlStep/<case>: one BalanceController::step() as the loop calls it (GP means and
 //     variances of every channel, gp_passes = 2, BEM warm-started from the last step, law,
-//     saturation) on replayed closed-loop sensor readings; the replay restarts (controller
-//     reset, BEM back to 0) when it wraps. Cases furuta_eic_gp, leg_peic_gp, leg_eic_model.
+//     saturation) on the sensor readings of the controller's own balanced closed-loop run; the
+//     replay restarts (controller reset, BEM back to 0) when it wraps. Cases furuta_eic_gp,
+//     leg_peic_gp, leg_peic_model (GP models trained as peic_learn trains them).
 //   BM_BemSolve/<robot>: the Ceres TinySolver BEM solve alone, eq. (20), with the inputs
 //     (q, qd, v^ext) and the warm start (the previous step's estimate) each replayed step
 //     had in the loop; the config's iteration and wall-time budget.
-//       furuta    : S^gp of furuta_eic_gp (GP mean + analytic q_u gradient, M = 256)
-//       leg       : S^gp of leg_peic_gp   (GP mean + analytic q_u gradient, M = 256)
-//       leg_model : the physical model of leg_eic_model
+//       furuta    : S^gp of furuta_eic_gp (GP mean + analytic q_u gradient, M = 200)
+//       leg       : S^gp of leg_peic_gp   (GP mean + analytic q_u gradient, M = 150)
+//       leg_model : the physical model of leg_peic_model
 // Each call is timed on its own (steady_clock, ~20 ns included); counters: p50_us, p99_us,
 // p999_us, max_us over the 200000 calls, allocs_per_call (heap allocations in the timed
 // loop / calls, test/support/alloc_counter.hpp), bem_iters (mean LM iterations), bem_fail (fraction of
@@ -17,6 +18,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -38,8 +40,20 @@ void report(benchmark::State& state, std::vector<double>& t, std::uint64_t alloc
   state.counters["allocs_per_call"] = static_cast<double>(allocs) / static_cast<double>(t.size());
 }
 
+/// The case's fixture, or nullptr with the benchmark marked as failed (its message says why).
+ControlFixture* fixture(benchmark::State& state, const std::string& name) {
+  try {
+    return &peic::bench::control_fixture(name);
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return nullptr;
+  }
+}
+
 void control_step(benchmark::State& state, const std::string& name) {
-  ControlFixture& f = peic::bench::control_fixture(name);
+  ControlFixture* fp = fixture(state, name);
+  if (!fp) return;
+  ControlFixture& f = *fp;
   peic::control::BalanceController& c = *f.stack.controller;
   c.reset();
   const int K = static_cast<int>(f.readings.size());
@@ -70,12 +84,13 @@ void control_step(benchmark::State& state, const std::string& name) {
   state.counters["bem_iters"] = static_cast<double>(iters) / static_cast<double>(t.size());
   state.counters["bem_fail"] = static_cast<double>(fails) / static_cast<double>(t.size());
   state.counters["bem_timeouts"] = static_cast<double>(timeouts);
-  state.counters["replay_self"] = f.replay_self;
-  state.SetLabel(f.replay_self ? "own closed-loop replay" : "physical-controller replay");
+  state.SetLabel("own balanced run, GP M = " + (f.stack.gp ? std::to_string(f.stack.gp->max_basis()) : std::string("-")));
 }
 
 void bem_solve(benchmark::State& state, const std::string& name) {
-  ControlFixture& f = peic::bench::control_fixture(name);
+  ControlFixture* fp = fixture(state, name);
+  if (!fp) return;
+  ControlFixture& f = *fp;
   const peic::control::RobotModel& model = f.stack.controller->robot_model();
   const peic::control::BemOptions opt = f.stack.controller->config().bem;
   const int K = static_cast<int>(f.bem_q.size());
@@ -106,7 +121,7 @@ void bem_solve(benchmark::State& state, const std::string& name) {
 
 const bool kRegistered = [] {
   const std::pair<const char*, const char*> bem[] = {
-      {"furuta", "furuta_eic_gp"}, {"leg", "leg_peic_gp"}, {"leg_model", "leg_eic_model"}};
+      {"furuta", "furuta_eic_gp"}, {"leg", "leg_peic_gp"}, {"leg_model", "leg_peic_model"}};
   for (const auto& [robot, fixture] : bem)
     benchmark::RegisterBenchmark((std::string("BM_BemSolve/") + robot).c_str(), bem_solve, std::string(fixture))
         ->Iterations(kCalls)

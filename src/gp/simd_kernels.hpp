@@ -47,31 +47,39 @@ inline void exp_scaled_simd(double* v, int M, double s) noexcept {
   }
 }
 
-/// e_j = exp(-1/2 |u - b_j|^2), B column-major M x nx, and sum_j alpha_j e_j in the same pass;
-/// blocks of 2 W basis points.
+/// K W basis points of basis_exp_simd from j: K independent chains of squared distances keep
+/// the FMA units busy (4 chains: 0.58x of the Eigen reference at M = 256, 2 chains: 0.72x).
+template <class S, int K>
+inline void basis_exp_block(const double* B, const double* u, int nx, int M, const double* alpha, int j, double* e,
+                            typename S::V& dot) noexcept {
+  using V = typename S::V;
+  constexpr int W = S::W;
+  V a[K];
+  for (int h = 0; h < K; ++h) a[h] = S::zero();
+  for (int i = 0; i < nx; ++i) {
+    const V ui = S::set1(u[i]);
+    const double* b = B + static_cast<long>(i) * M + j;
+    for (int h = 0; h < K; ++h) {
+      const V t = S::sub(S::load(b + h * W), ui);
+      a[h] = S::fmadd(t, t, a[h]);
+    }
+  }
+  for (int h = 0; h < K; ++h) {
+    const V eh = exp_neg<S>(S::mul(a[h], S::set1(-0.5)));
+    S::store(e + j + h * W, eh);
+    dot = S::fmadd(S::load(alpha + j + h * W), eh, dot);
+  }
+}
+
+/// e_j = exp(-1/2 |u - b_j|^2), B column-major M x nx, and sum_j alpha_j e_j in the same pass.
 template <class S>
 inline double basis_exp_simd(const double* B, const double* u, int nx, int M, const double* alpha,
                              double* e) noexcept {
-  using V = typename S::V;
   constexpr int W = S::W;
-  const V mhalf = S::set1(-0.5);
-  V dot = S::zero();
+  typename S::V dot = S::zero();
   int j = 0;
-  for (; j + 2 * W <= M; j += 2 * W) {
-    V a0 = S::zero(), a1 = S::zero();
-    for (int i = 0; i < nx; ++i) {
-      const V ui = S::set1(u[i]);
-      const double* b = B + static_cast<long>(i) * M + j;
-      const V t0 = S::sub(S::load(b), ui), t1 = S::sub(S::load(b + W), ui);
-      a0 = S::fmadd(t0, t0, a0);
-      a1 = S::fmadd(t1, t1, a1);
-    }
-    const V e0 = exp_neg<S>(S::mul(a0, mhalf)), e1 = exp_neg<S>(S::mul(a1, mhalf));
-    S::store(e + j, e0);
-    S::store(e + j + W, e1);
-    dot = S::fmadd(S::load(alpha + j), e0, dot);
-    dot = S::fmadd(S::load(alpha + j + W), e1, dot);
-  }
+  for (; j + 4 * W <= M; j += 4 * W) basis_exp_block<S, 4>(B, u, nx, M, alpha, j, e, dot);
+  for (; j + W <= M; j += W) basis_exp_block<S, 1>(B, u, nx, M, alpha, j, e, dot);
   const int tail = j;
   for (; j < M; ++j) e[j] = sq_dist(B, u, nx, M, j);
   exp_scaled_simd<S>(e + tail, M - tail, -0.5);
