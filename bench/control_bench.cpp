@@ -3,7 +3,9 @@
 //     variances of every channel, gp_passes = 2, BEM warm-started from the last step, law,
 //     saturation) on the sensor readings of the controller's own balanced closed-loop run; the
 //     replay restarts (controller reset, BEM back to 0) when it wraps. Cases furuta_eic_gp,
-//     leg_peic_gp, leg_peic_model (GP models trained as peic_learn trains them).
+//     leg_peic_gp, leg_peic_model (GP models trained as peic_learn trains them). The GP cases
+//     again as BM_ControlStep/<case>/avx2 and /portable, right after, on the same fixture: the
+//     same step on the other GP kernels (gp::set_kernel_isa), an A/B in one run.
 //   BM_BemSolve/<robot>: the Ceres TinySolver BEM solve alone, eq. (20), with the inputs
 //     (q, qd, v^ext) and the warm start (the previous step's estimate) each replayed step
 //     had in the loop; the config's iteration and wall-time budget.
@@ -24,6 +26,7 @@
 
 #include "alloc_counter.hpp"
 #include "control_fixture.hpp"
+#include "peic/gp/predict.hpp"
 
 namespace {
 
@@ -50,10 +53,24 @@ ControlFixture* fixture(benchmark::State& state, const std::string& name) {
   }
 }
 
-void control_step(benchmark::State& state, const std::string& name) {
+/// Runs the GP queries on `isa` while it lives (an A/B of the kernels on one fixture).
+class KernelIsaScope {
+ public:
+  explicit KernelIsaScope(peic::gp::KernelIsa isa) : before_(peic::gp::kernel_isa()), ok_(peic::gp::set_kernel_isa(isa)) {}
+  ~KernelIsaScope() { peic::gp::set_kernel_isa(before_); }
+  bool ok() const { return ok_; }
+
+ private:
+  peic::gp::KernelIsa before_;
+  bool ok_;
+};
+
+void control_step(benchmark::State& state, const std::string& name, peic::gp::KernelIsa isa) {
   ControlFixture* fp = fixture(state, name);
   if (!fp) return;
   ControlFixture& f = *fp;
+  const KernelIsaScope scope(isa);
+  if (!scope.ok()) return state.SkipWithError("this CPU lacks the kernels' ISA");
   peic::control::BalanceController& c = *f.stack.controller;
   c.reset();
   const int K = static_cast<int>(f.readings.size());
@@ -126,10 +143,21 @@ const bool kRegistered = [] {
     benchmark::RegisterBenchmark((std::string("BM_BemSolve/") + robot).c_str(), bem_solve, std::string(fixture))
         ->Iterations(kCalls)
         ->Unit(benchmark::kMicrosecond);
-  for (const std::string& name : peic::bench::control_cases())
-    benchmark::RegisterBenchmark(("BM_ControlStep/" + name).c_str(), control_step, name)
+  // BM_ControlStep/<case>: the GP kernels the CPU gets by default; /<case>/<isa>: the others,
+  // right after, on the same fixture (A/B in one run)
+  const peic::gp::KernelIsa best = peic::gp::kernel_isa();
+  for (const std::string& name : peic::bench::control_cases()) {
+    benchmark::RegisterBenchmark(("BM_ControlStep/" + name).c_str(), control_step, name, best)
         ->Iterations(kCalls)
         ->Unit(benchmark::kMicrosecond);
+    if (name.find("_gp") == std::string::npos) continue;
+    for (peic::gp::KernelIsa isa : {peic::gp::KernelIsa::kAvx2, peic::gp::KernelIsa::kPortable})
+      if (isa != best)
+        benchmark::RegisterBenchmark(("BM_ControlStep/" + name + "/" + peic::gp::kernel_isa_name(isa)).c_str(),
+                                     control_step, name, isa)
+            ->Iterations(kCalls)
+            ->Unit(benchmark::kMicrosecond);
+  }
   return true;
 }();
 
