@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <exception>
 #include <string>
 #include <vector>
@@ -110,6 +111,8 @@ void bem_solve(benchmark::State& state, const std::string& name) {
   ControlFixture& f = *fp;
   const peic::control::RobotModel& model = f.stack.controller->robot_model();
   const peic::control::BemOptions opt = f.stack.controller->config().bem;
+  const std::unique_ptr<peic::control::ResidualWorkspace> ws =
+      model.has_residual() ? model.residual()->make_workspace() : nullptr;
   const int K = static_cast<int>(f.bem_q.size());
   std::vector<double> t;
   t.reserve(kCalls);
@@ -120,7 +123,7 @@ void bem_solve(benchmark::State& state, const std::string& name) {
   for (auto _ : state) {
     qe = f.bem_qe0[k];  // warm start: the previous step's estimate
     const auto t0 = std::chrono::steady_clock::now();
-    const peic::control::BemStatus st = peic::control::solve_bem(model, opt, f.bem_q[k], f.bem_qd[k], f.bem_v[k], qe);
+    const peic::control::BemStatus st = peic::control::solve_bem(model, ws.get(), opt, f.bem_q[k], f.bem_qd[k], f.bem_v[k], qe);
     benchmark::DoNotOptimize(qe.data());
     const auto t1 = std::chrono::steady_clock::now();
     t.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());

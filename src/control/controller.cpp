@@ -33,9 +33,14 @@ ControllerModel::ControllerModel(const RobotModel& robot_model, ControllerConfig
   }
 }
 
-void reset(const ControllerModel& model, ControllerData& d) noexcept {
+ControllerData::ControllerData(const ControllerModel& model) { reset(model, *this); }
+
+void reset(const ControllerModel& model, ControllerData& d) {
   const int n = model.n(), m = model.m(), N = n + m;
+  std::unique_ptr<ResidualWorkspace> ws = std::move(d.residual_ws);
+  if (!ws && model.robot.has_residual()) ws = model.robot.residual()->make_workspace();
   d = ControllerData{};
+  d.residual_ws = std::move(ws);
   d.qe.setZero(m);
   d.qe_solve.setZero(m);
   d.qe_ddot.setZero(m);
@@ -116,7 +121,7 @@ double row_residual_inf(const ControllerModel& model, const SensorReading& s, Co
   fill_x(s, d.qdd_cmd, d.x);
   double r = 0.0;
   for (int i = 0; i < m; ++i) {
-    double g = d.Hbar[n + i] + model.robot.residual()->mean_channel(n + i, d.x);
+    double g = d.Hbar[n + i] + model.robot.residual()->mean_channel(*d.residual_ws, n + i, d.x);
     for (int j = 0; j < N; ++j) g += d.D(n + i, j) * d.qdd_cmd[j];
     r = std::max(r, std::abs(g));
   }
@@ -127,7 +132,8 @@ double row_residual_inf(const ControllerModel& model, const SensorReading& s, Co
 /// Uses d.D (Dbar(q)); writes d.qdd_cmd, d.Hbar, the gp_* fields. Allocation-free.
 void solve_rows_newton(const ControllerModel& model, const SensorReading& s, ControllerData& d) noexcept {
   const ControllerConfig& cfg = model.config;
-  ResidualModel& residual = *model.robot.residual();  // holds its own query scratch (gp_residual.hpp)
+  const ResidualModel& residual = *model.robot.residual();
+  ResidualWorkspace& ws = *d.residual_ws;
   const int n = model.n(), m = model.m(), N = n + m;
   int idx[kMaxDof];
   const int k = row_unknowns(model, d, idx);
@@ -138,7 +144,7 @@ void solve_rows_newton(const ControllerModel& model, const SensorReading& s, Con
   double zf[kMaxDof], grad[kMaxDof];
   fill_x(s, d.qdd_cmd, d.x);
   for (int j = 0; j < k; ++j) free[j] = 2 * N + idx[j];
-  residual.fix_inputs(d.x, free, k, n, N);
+  residual.fix_inputs(ws, d.x, free, k, n, N);
   // sigma_max(Dbar_{u,z}) for the singularity test (m <= 2: closed form of S = A A^T)
   auto sym_eigs = [m](const MatNd& S, double& lmin, double& lmax) {
     if (m == 1) {
@@ -172,7 +178,7 @@ void solve_rows_newton(const ControllerModel& model, const SensorReading& s, Con
         gi += d.D(n + i, j) * d.qdd_cmd[j];
         dq += std::abs(d.D(n + i, j) * d.qdd_cmd[j]);
       }
-      gi += residual.mean_free(n + i, zf, grad);
+      gi += residual.mean_free(ws, n + i, zf, grad);
       for (int j = 0; j < k; ++j) J(i, j) = Dz(i, j) + grad[j];
       g[i] = gi;
       gnorm = std::max(gnorm, std::abs(gi));
@@ -234,7 +240,7 @@ void reference_bem_derivatives(const ControllerModel& model, double t, Controlle
     d.ref_qd.head(n) = d.ref_qda;
     d.ref_q.tail(m).setZero();
     d.ref_qd.tail(m).setZero();
-    if (!solve_bem(model.robot, cfg.bem, d.ref_q, d.ref_qd, d.ref_qdda, qe).ok) ++d.ref_bem_failures;
+    if (!solve_bem(model.robot, d.residual_ws.get(), cfg.bem, d.ref_q, d.ref_qd, d.ref_qdda, qe).ok) ++d.ref_bem_failures;
   };
   if (d.ref_started && std::abs(t - (d.ref_t + h)) < 0.25 * h) {
     d.qe_ref[0] = d.qe_ref[1];
@@ -267,7 +273,7 @@ void step(const ControllerModel& model, ControllerData& d, const SensorReading& 
   d.e_a = s.q.head(n) - d.qa_ref;
   d.ed_a = s.qd.head(n) - d.qda_ref;
   // S^gp at x = (q, qd, previous qdd*), eq. (16)
-  robot.evaluate(s.q, s.qd, d.qdd_gp, d.D, d.H, d.var, d.x);
+  robot.evaluate(s.q, s.qd, d.qdd_gp, d.D, d.H, d.var, d.x, d.residual_ws.get());
   // scheduled gains, eqs. (19), (21)
   VecNd var_a = d.var.head(n), var_u = d.var.tail(m);
   GainSchedule::eval(cfg.gains.kp1, var_a, d.kp1);
@@ -277,7 +283,7 @@ void step(const ControllerModel& model, ControllerData& d, const SensorReading& 
   // eq. (19)
   d.v_ext = d.qdda_ref - d.kp1.cwiseProduct(d.e_a) - d.kd1.cwiseProduct(d.ed_a);
   // eq. (20), warm-started from the last estimate
-  d.bem = solve_bem(robot, cfg.bem, s.q, s.qd, d.v_ext, d.qe_solve);
+  d.bem = solve_bem(robot, d.residual_ws.get(), cfg.bem, s.q, s.qd, d.v_ext, d.qe_solve);
   if (!d.bem.ok) ++d.bem_failures;
   if (d.bem.timed_out) ++d.bem_timeouts;
   if (cfg.bem_filter_hz > 0.0 && d.started) {
@@ -306,11 +312,11 @@ void step(const ControllerModel& model, ControllerData& d, const SensorReading& 
   if (robot.has_residual() && cfg.gp_solve == GpSolve::kNewton) {
     solve_rows_newton(model, s, d);
     // the actuated rows at the consistent x* = (q, qd, qdd*)
-    robot.evaluate_mean(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.x);
+    robot.evaluate_mean(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.x, d.residual_ws.get());
   } else {
     commanded_acceleration(model, d);
     for (int pass = 1; pass < cfg.gp_passes && robot.has_residual(); ++pass) {
-      robot.evaluate_mean(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.x);  // the gains keep the first pass's variances
+      robot.evaluate_mean(s.q, s.qd, d.qdd_cmd, d.D, d.H, d.x, d.residual_ws.get());  // the gains keep the first pass's variances
       commanded_acceleration(model, d);
     }
     if (robot.has_residual()) d.gp_row_residual = row_residual_inf(model, s, d);

@@ -15,6 +15,7 @@ inline bool g_eigen_assert_failed = false;
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "peic/control/gp_residual.hpp"
@@ -47,7 +48,25 @@ const gp::GpModel& model() {
   return m;
 }
 
-double mean_at(GpResidual& r, double q, double qd, double qdd) {
+/// A GpResidual with a workspace of its own, queried as a controller queries it.
+struct Residual {
+  explicit Residual(const gp::GpModel& m, int dof, bool linear_qdd = true)
+      : model(m, dof, linear_qdd), ws(model.make_workspace()) {}
+  void predict(const double* x, VecNd& mean, VecNd& var) { model.predict(*ws, x, mean, var); }
+  void predict_mean(const double* x, VecNd& mean) { model.predict_mean(*ws, x, mean); }
+  template <class T>
+  T mean_channel(int c, const T* x) {
+    return model.mean_channel(*ws, c, x);
+  }
+  void fix_inputs(const double* x, const int* free, int k, int c0, int c1) { model.fix_inputs(*ws, x, free, k, c0, c1); }
+  double mean_free(int c, const double* xf, double* grad) { return model.mean_free(*ws, c, xf, grad); }
+  double input_lower(int i) const { return model.input_lower(i); }
+  double input_upper(int i) const { return model.input_upper(i); }
+  GpResidual model;
+  std::unique_ptr<ResidualWorkspace> ws;
+};
+
+double mean_at(Residual& r, double q, double qd, double qdd) {
   const double x[3] = {q, qd, qdd};
   VecNd mu;
   r.predict_mean(x, mu);
@@ -55,7 +74,7 @@ double mean_at(GpResidual& r, double q, double qd, double qdd) {
 }
 
 TEST(GpResidual, TheQddRangeIsTheDataRange) {
-  GpResidual r(model(), 1);
+  Residual r(model(), 1);
   EXPECT_GT(r.input_upper(2), 9.0);
   EXPECT_LE(r.input_upper(2), 10.0);
   EXPECT_LT(r.input_lower(2), -9.0);
@@ -64,12 +83,12 @@ TEST(GpResidual, TheQddRangeIsTheDataRange) {
     EXPECT_TRUE(std::isinf(r.input_lower(i)));
     EXPECT_TRUE(std::isinf(r.input_upper(i)));
   }
-  GpResidual plain(model(), 1, false);
+  Residual plain(model(), 1, false);
   EXPECT_TRUE(std::isinf(plain.input_upper(2)));
 }
 
 TEST(GpResidual, InsideTheDataItIsThePlainGp) {
-  GpResidual lin(model(), 1), plain(model(), 1, false);
+  Residual lin(model(), 1), plain(model(), 1, false);
   for (double qdd : {-8.0, -1.0, 0.0, 3.5, 8.0}) {
     const double x[3] = {0.2, -0.3, qdd};
     VecNd m1, v1, m2, v2;
@@ -82,7 +101,7 @@ TEST(GpResidual, InsideTheDataItIsThePlainGp) {
 }
 
 TEST(GpResidual, BeyondTheDataTheMeanIsLinearInQdd) {
-  GpResidual lin(model(), 1), plain(model(), 1, false);
+  Residual lin(model(), 1), plain(model(), 1, false);
   const double l = model().hyper(0).lengthscales[2];  // the qdd lengthscale (long: y is linear in qdd)
   for (double qdd : {-300.0, -100.0, 40.0, 100.0, 300.0, lin.input_upper(2) + 5 * l, lin.input_lower(2) - 5 * l}) {
     const double want = truth(0.2, qdd);
@@ -107,7 +126,7 @@ TEST(GpResidual, BeyondTheDataTheMeanIsLinearInQdd) {
 }
 
 TEST(GpResidual, GradientsAgreeOnEveryPathBeyondTheData) {
-  GpResidual r(model(), 1);
+  Residual r(model(), 1);
   // central differences with h = 1e-3 (the means carry ~1e-11 of exp rounding)
   const double h = 1e-3;
   for (double qdd : {60.0, -150.0, 5.0}) {
@@ -149,7 +168,7 @@ TEST(GpResidual, GradientsAgreeOnEveryPathBeyondTheData) {
 }
 
 TEST(GpResidual, QueriesBeyondTheDataDoNotAllocate) {
-  GpResidual r(model(), 1);
+  Residual r(model(), 1);
   const double x[3] = {0.1, 0.4, 250.0};
   const int free_qdd[1] = {2}, free_q[1] = {0};
   VecNd mu, var;
@@ -171,8 +190,38 @@ TEST(GpResidual, QueriesBeyondTheDataDoNotAllocate) {
   EXPECT_TRUE(std::isfinite(sum));
 }
 
+// Model and data apart: one GpResidual, two workspaces; interleaved queries of two callers
+// give what each gets alone (nothing of a query lives in the model).
+TEST(GpResidual, OneModelServesTwoWorkspaces) {
+  const GpResidual shared(model(), 1);
+  const std::unique_ptr<ResidualWorkspace> wa = shared.make_workspace(), wb = shared.make_workspace();
+  Residual alone_a(model(), 1), alone_b(model(), 1);
+  const int free_q[1] = {0};
+  for (double qdd : {-200.0, -3.0, 0.5, 7.0, 120.0}) {
+    const double xa[3] = {0.1, 0.4, qdd}, xb[3] = {-0.2, -0.7, -0.5 * qdd};
+    shared.fix_inputs(*wa, xa, free_q, 1, 0, 1);
+    shared.fix_inputs(*wb, xb, free_q, 1, 0, 1);  // between a's fix_inputs and a's mean_free
+    alone_a.fix_inputs(xa, free_q, 1, 0, 1);
+    alone_b.fix_inputs(xb, free_q, 1, 0, 1);
+    double ga = 0, gb = 0, ra = 0, rb = 0;
+    const double qa[1] = {0.15}, qb[1] = {-0.25};
+    EXPECT_EQ(shared.mean_free(*wa, 0, qa, &ga), alone_a.mean_free(0, qa, &ra));
+    EXPECT_EQ(shared.mean_free(*wb, 0, qb, &gb), alone_b.mean_free(0, qb, &rb));
+    EXPECT_EQ(ga, ra);
+    EXPECT_EQ(gb, rb);
+    VecNd ma, va, mb, vb, m1, v1;
+    shared.predict(*wa, xa, ma, va);
+    shared.predict(*wb, xb, mb, vb);
+    alone_a.predict(xa, m1, v1);
+    EXPECT_EQ(ma[0], m1[0]);
+    EXPECT_EQ(va[0], v1[0]);
+    alone_b.predict(xb, m1, v1);
+    EXPECT_EQ(mb[0], m1[0]);
+  }
+}
+
 TEST(GpResidual, NonFiniteInputsGiveNonFiniteMeansNotACrash) {
-  GpResidual r(model(), 1);
+  Residual r(model(), 1);
   const double x[3] = {0.1, 0.4, std::nan("")};
   VecNd mu, var;
   r.predict(x, mu, var);

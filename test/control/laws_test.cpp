@@ -125,7 +125,7 @@ TEST(Bem, ClosedFormEquilibriumOfFurutaN1) {
   qe << 0.0;
   for (double vv : {0.0, 3.0, -10.0, 40.0, -25.0}) {
     v << vv;
-    const BemStatus st = solve_bem(rm, opt, q, qd, v, qe);  // warm-started from the previous one
+    const BemStatus st = solve_bem(rm, nullptr, opt, q, qd, v, qe);  // warm-started from the previous one
     ASSERT_TRUE(st.ok) << vv;
     EXPECT_NEAR(qe[0], std::atan(-0.02 * vv), 1e-10) << vv;
     EXPECT_LT(st.residual_norm, 1e-10);
@@ -194,11 +194,13 @@ TEST(Bem, IncludesGpMean) {
   FurutaN1 model;
   test::FakeResidual res(2, 0.5, 0.0, 0.0);  // mu_u = 0.5 sin(q_u)
   RobotModel rm(model, &res);
+  const std::unique_ptr<ResidualWorkspace> ws = res.make_workspace();
   BemOptions opt;
   opt.time_budget_s = 0;
   VecNd q = VecNd::Zero(2), qd = VecNd::Zero(2), v(1), qe = VecNd::Zero(1);
   v << 20.0;
-  ASSERT_TRUE(solve_bem(rm, opt, q, qd, v, qe).ok);
+  ASSERT_TRUE(solve_bem(rm, ws.get(), opt, q, qd, v, qe).ok);
+  EXPECT_FALSE(solve_bem(rm, nullptr, opt, q, qd, v, qe).ok);  // a residual model needs its workspace
   // -0.02 c v - s + 0.5 s = 0  =>  tan = -0.04 v
   EXPECT_NEAR(qe[0], std::atan(-0.04 * 20.0), 1e-10);
 }
@@ -212,7 +214,7 @@ TEST(Bem, FailureKeepsLastEstimate) {
   VecNd q = VecNd::Zero(2), qd = VecNd::Zero(2), v(1), qe(1);
   qe << 0.05;
   v << 40.0;
-  const BemStatus st = solve_bem(rm, opt, q, qd, v, qe);
+  const BemStatus st = solve_bem(rm, nullptr, opt, q, qd, v, qe);
   EXPECT_FALSE(st.ok);
   EXPECT_EQ(qe[0], 0.05);
 }
@@ -225,7 +227,7 @@ TEST(Bem, TimeBudgetStopsTheSolve) {
   opt.max_iterations = 50;
   VecNd q = VecNd::Zero(2), qd = VecNd::Zero(2), v(1), qe = VecNd::Zero(1);
   v << 30.0;
-  const BemStatus st = solve_bem(rm, opt, q, qd, v, qe);
+  const BemStatus st = solve_bem(rm, nullptr, opt, q, qd, v, qe);
   EXPECT_TRUE(st.timed_out);
   EXPECT_FALSE(st.ok);
   EXPECT_EQ(qe[0], 0.0);
@@ -379,7 +381,9 @@ TEST(Controller, StepDoesNotAllocate) {
     p2.step(s3, 0.2 + 0.005 * k, out);
   }
   Eigen::internal::set_is_malloc_allowed(true);
-  if (alloc_counter::available()) EXPECT_EQ(alloc_counter::thread_count() - warm_before, 0u);
+  if (alloc_counter::available()) {
+    EXPECT_EQ(alloc_counter::thread_count() - warm_before, 0u);
+  }
   EXPECT_FALSE(g_eigen_assert_failed);
   EXPECT_EQ(e2.data().steps, 10);
   EXPECT_TRUE(out.u.allFinite());
@@ -457,7 +461,7 @@ struct SlopedResidual : ResidualModelImpl<SlopedResidual> {
   SlopedResidual(int dof, int num_act, std::vector<double> slopes, double amp, double nl)
       : N(dof), n(num_act), c(std::move(slopes)), a(amp), b(nl) {}
   int dof() const override { return N; }
-  template <class T> T mean_channel_t(int ch, const T* x) const {
+  template <class T> T mean_channel_t(ResidualWorkspace&, int ch, const T* x) const {
     using std::sin;
     const T* qdd = x + 2 * N;
     if (ch < n) return 0.3 * qdd[ch];
@@ -465,10 +469,10 @@ struct SlopedResidual : ResidualModelImpl<SlopedResidual> {
     for (int j = 0; j < n; ++j) r += c[j] * qdd[j];
     return r;
   }
-  void predict(const double* x, VecNd& mean, VecNd& var) noexcept override {
+  void predict(ResidualWorkspace& ws, const double* x, VecNd& mean, VecNd& var) const noexcept override {
     mean.resize(N);
     var.setConstant(N, 0.01);
-    for (int ch = 0; ch < N; ++ch) mean[ch] = mean_channel_t(ch, x);
+    for (int ch = 0; ch < N; ++ch) mean[ch] = mean_channel_t(ws, ch, x);
   }
 };
 
@@ -477,6 +481,7 @@ struct SlopedResidual : ResidualModelImpl<SlopedResidual> {
 TEST(GpRowSolve, NewtonSolvesTheS2RowWhereTheFixedPointDiverges) {
   test::FurutaN2 model;
   SlopedResidual res(2, 1, {-0.03}, -1.0, 0.002);  // mu_u carries the gravity term -sin(q_u)
+  const std::unique_ptr<ResidualWorkspace> res_ws = res.make_workspace();
   RobotModel rm(model, &res);
   VecNd q(2), qd(2);
   double worst_newton = 0.0, worst_fp = 0.0;
@@ -496,7 +501,7 @@ TEST(GpRowSolve, NewtonSolvesTheS2RowWhereTheFixedPointDiverges) {
       const ControllerData& d = c.data();
       // the row at the returned qdd*, independently
       double x[6] = {q[0], q[1], qd[0], qd[1], d.qdd_cmd[0], d.qdd_cmd[1]};
-      const double g = 0.01 * d.qdd_cmd[0] + 0.02 * d.qdd_cmd[1] + res.mean_channel(1, x);
+      const double g = 0.01 * d.qdd_cmd[0] + 0.02 * d.qdd_cmd[1] + res.mean_channel(*res_ws, 1, x);
       if (solve == 0) {
         ASSERT_TRUE(d.gp_solve_ok) << k << " it " << d.gp_iterations << " |g| " << d.gp_row_residual << " qdd " << d.qdd_cmd.transpose() << " fail " << d.gp_solve_failures;
         EXPECT_LT(std::abs(g), 1e-9) << k;
@@ -522,6 +527,7 @@ TEST(GpRowSolve, NewtonSolvesTheS2RowWhereTheFixedPointDiverges) {
 TEST(GpRowSolve, LegEicMinNormAndPeicBalanceCoordinate) {
   LegNominal model(1.0);
   SlopedResidual res(3, 2, {-0.04, 0.03}, 0.05, 0.0);  // linear in qdd: J constant
+  const std::unique_ptr<ResidualWorkspace> res_ws = res.make_workspace();
   RobotModel rm(model, &res);
   VecNd q(3), qd(3);
   q << 0.1, -0.3, 0.05;
@@ -540,7 +546,7 @@ TEST(GpRowSolve, LegEicMinNormAndPeicBalanceCoordinate) {
     model.mass(q, D);
     double x[9];
     for (int i = 0; i < 3; ++i) x[i] = q[i], x[3 + i] = qd[i], x[6 + i] = d.qdd_cmd[i];
-    const double g = D.row(2).dot(d.qdd_cmd) + 1.0 * std::sin(q[2]) + res.mean_channel(2, x);
+    const double g = D.row(2).dot(d.qdd_cmd) + 1.0 * std::sin(q[2]) + res.mean_channel(*res_ws, 2, x);
     EXPECT_TRUE(d.gp_solve_ok);
     EXPECT_LT(std::abs(g), 1e-9);
     EXPECT_NEAR(d.qdd_cmd[2], d.v_u_int[0], 1e-12);
@@ -579,6 +585,7 @@ TEST(Bem, CpuClockOverhead) {
   FurutaN1 model;
   test::FakeResidual res(2, 0.1, 0.01, 0.0);
   RobotModel rm(model, &res);
+  const std::unique_ptr<ResidualWorkspace> ws = res.make_workspace();
   BemOptions opt;
   opt.time_budget_s = 0;
   VecNd q(2), qd(2), v(1), qe = VecNd::Zero(1);
@@ -588,7 +595,7 @@ TEST(Bem, CpuClockOverhead) {
   t0 = detail::thread_cpu_seconds();
   for (int k = 0; k < 2000; ++k) {
     v << 5.0 * std::sin(0.01 * k);
-    evals += solve_bem(rm, opt, q, qd, v, qe).iterations + 1;
+    evals += solve_bem(rm, ws.get(), opt, q, qd, v, qe).iterations + 1;
   }
   const double per_eval = (detail::thread_cpu_seconds() - t0) / evals;
   std::printf("thread CPU clock: %.3f us per call; BEM (analytic toy model): %.3f us per cost evaluation\n",

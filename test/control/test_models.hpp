@@ -99,14 +99,14 @@ struct FakeResidual : control::ResidualModelImpl<FakeResidual> {
   FakeResidual(int dof, double amp, double slope, double v) : N(dof), a(VecNd::Constant(dof, amp)),
       b(VecNd::Constant(dof, slope)), var0(v) {}
   int dof() const override { return N; }
-  template <class T> T mean_channel_t(int c, const T* x) const {
+  template <class T> T mean_channel_t(control::ResidualWorkspace&, int c, const T* x) const {
     using std::sin;
     return a[c] * sin(x[c]) + b[c] * x[N + c];
   }
-  void predict(const double* x, VecNd& mean, VecNd& var) noexcept override {
+  void predict(control::ResidualWorkspace& ws, const double* x, VecNd& mean, VecNd& var) const noexcept override {
     mean.resize(N);
     var.setConstant(N, var0);
-    for (int c = 0; c < N; ++c) mean[c] = mean_channel_t(c, x);
+    for (int c = 0; c < N; ++c) mean[c] = mean_channel_t(ws, c, x);
   }
 };
 

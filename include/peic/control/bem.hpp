@@ -67,6 +67,7 @@ struct BemCost {
   const VecNd* q = nullptr;   // current q (q_a used; q_u replaced by the unknown)
   const VecNd* qd = nullptr;  // current qd (qd_u replaced by 0)
   const VecNd* v = nullptr;   // v^ext (n entries)
+  ResidualWorkspace* ws = nullptr;  // the residual model's workspace (with a residual model)
   double deadline = 0.0;  // thread CPU time [s]
   double wall_start = 0.0, budget = 0.0;  // monotonic time [s] read before the CPU clock at the start
   bool use_deadline = false;
@@ -111,7 +112,7 @@ struct BemCost {
       T r = H[n + i];
       for (int j = 0; j < n; ++j) r += D(n + i, j) * T((*v)[j]);  // Dbar_ua v^ext
       if (model->has_residual()) {  // mu_u(q, qd, qdd), only q_u free (fix_inputs in solve_bem_fixed)
-        const double mu = model->residual()->mean_free(n + i, quv, grad);
+        const double mu = model->residual()->mean_free(*ws, n + i, quv, grad);
         r += with_gradient(mu, grad, qu, M);
       }
       res[i] = r;
@@ -131,13 +132,13 @@ struct BemCost {
       x[2 * N + i] = i < n ? (*v)[i] : 0.0;
     }
     for (int i = 0; i < M; ++i) free[i] = n + i;
-    model->residual()->fix_inputs(x, free, M, n, N);
+    model->residual()->fix_inputs(*ws, x, free, M, n, N);
   }
 };
 
 template <int M>
-BemStatus solve_bem_fixed(const RobotModel& model, const BemOptions& opt, const VecNd& q, const VecNd& qd,
-                          const VecNd& v, VecNd& qe) noexcept {
+BemStatus solve_bem_fixed(const RobotModel& model, ResidualWorkspace* ws, const BemOptions& opt, const VecNd& q,
+                          const VecNd& qd, const VecNd& v, VecNd& qe) noexcept {
   using Cost = BemCost<M>;
   using AutoDiff = ceres::TinySolverAutoDiffFunction<Cost, M, M>;
   Cost cost;
@@ -145,6 +146,7 @@ BemStatus solve_bem_fixed(const RobotModel& model, const BemOptions& opt, const 
   cost.q = &q;
   cost.qd = &qd;
   cost.v = &v;
+  cost.ws = ws;
   cost.start_budget(opt.time_budget_s);
   cost.fix_residual_inputs();
   AutoDiff f(cost);
@@ -177,12 +179,14 @@ BemStatus solve_bem_fixed(const RobotModel& model, const BemOptions& opt, const 
 
 /// Solve eq. (20) for the model's m = 1 or 2 unactuated coordinates. `qe`
 /// holds the warm start on entry and the estimate on success (unchanged on
-/// failure). Allocation-free, never throws.
-inline BemStatus solve_bem(const RobotModel& model, const BemOptions& opt, const VecNd& q, const VecNd& qd,
-                           const VecNd& v_ext, VecNd& qe) noexcept {
+/// failure). `ws`: the residual model's workspace (model.residual()->make_workspace());
+/// with a residual model and no workspace the solve fails. Allocation-free, never throws.
+inline BemStatus solve_bem(const RobotModel& model, ResidualWorkspace* ws, const BemOptions& opt, const VecNd& q,
+                           const VecNd& qd, const VecNd& v_ext, VecNd& qe) noexcept {
+  if (model.has_residual() && !ws) return BemStatus{};
   switch (model.m()) {
-    case 1: return detail::solve_bem_fixed<1>(model, opt, q, qd, v_ext, qe);
-    case 2: return detail::solve_bem_fixed<2>(model, opt, q, qd, v_ext, qe);
+    case 1: return detail::solve_bem_fixed<1>(model, ws, opt, q, qd, v_ext, qe);
+    case 2: return detail::solve_bem_fixed<2>(model, ws, opt, q, qd, v_ext, qe);
     default: return BemStatus{};  // rejected at controller setup
   }
 }

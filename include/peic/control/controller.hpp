@@ -40,12 +40,15 @@
 //    V Lambda^+ U^T of eq. (7) for full-rank D_ua).
 //
 // Model and data apart (after Pinocchio's Model / Data): ControllerModel is the
-// immutable part (robot model, law, settings), ControllerData the preallocated
-// workspace of one run; step(model, data, reading, t, command) is the algorithm.
+// immutable part (robot model with its GP residual, law, settings), ControllerData
+// the preallocated workspace of one run, the GP queries' scratch included;
+// step(model, data, reading, t, command) is the algorithm. One ControllerModel
+// serves any number of runs, on any threads, each with its own ControllerData.
 // BalanceController bundles one of each for callers that want a single object.
 #pragma once
 
 #include <utility>
+#include <memory>
 #include <vector>
 
 #include "peic/control/bem.hpp"
@@ -106,8 +109,13 @@ struct ControllerModel {
 };
 
 /// Workspace and the latest internals (for logs and analysis). Preallocated by
-/// reset(); step() writes it without allocating.
+/// reset(); step() writes it without allocating. Move-only (it owns the residual
+/// model's workspace).
 struct ControllerData {
+  ControllerData() = default;
+  /// Sized for `model` (reset(model, *this)).
+  explicit ControllerData(const ControllerModel& model);
+
   VecNd qa_ref, qda_ref, qdda_ref;  ///< q_a^d and derivatives
   VecNd e_a, ed_a;                  ///< external errors
   VecNd var;                        ///< GP variances, all channels (Sigma_a then Sigma_u)
@@ -137,10 +145,15 @@ struct ControllerData {
   long gp_solve_unconverged = 0;    ///< Newton hit newton_iterations (last iterate used if |g| decreased)
   bool started = false;
   double x[3 * kMaxDof] = {};       ///< GP input scratch
+  /// The residual model's query scratch (model.robot.residual()->make_workspace()); null
+  /// without a residual model.
+  std::unique_ptr<ResidualWorkspace> residual_ws;
 };
 
 /// Back to rest for `model`: every vector sized, the BEM warm start at q_u = 0, counters 0.
-void reset(const ControllerModel& model, ControllerData& data) noexcept;
+/// Allocates only the residual workspace, the first time `data` is reset for a model with a
+/// residual (setup; may throw std::bad_alloc then); after that allocation-free.
+void reset(const ControllerModel& model, ControllerData& data);
 
 /// One control step from the sensors at time t (file comment). Allocation-free, noexcept;
 /// `data` must have been reset() for this model.
@@ -159,8 +172,8 @@ class BalanceController {
 
   /// One control step from the sensors at time t. Allocation-free, noexcept.
   void step(const SensorReading& s, double t, Command& out) noexcept { control::step(model_, data_, s, t, out); }
-  /// Forget the run's state (BEM warm start back to q_u = 0, counters to 0).
-  void reset() noexcept { control::reset(model_, data_); }
+  /// Forget the run's state (BEM warm start back to q_u = 0, counters to 0). Allocation-free.
+  void reset() { control::reset(model_, data_); }
 
   const ControllerModel& model() const { return model_; }
   const ControllerData& data() const { return data_; }

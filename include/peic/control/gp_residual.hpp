@@ -1,6 +1,7 @@
 // A peic::gp model as the learned part of S^gp, eq. (16): channel i is
 // H^e_i (H_a^e channels first, then H_u^e), input x = (q, qd, qdd).
-// Holds the model by reference and its own query workspace.
+// Holds the model by reference; the query scratch is the caller's
+// GpResidualWorkspace (make_workspace()).
 //
 // Beyond the data, linear in qdd. The model error H^e = (D - Dbar) qdd + ... is
 // affine in qdd (eq. (16)), but a GP with a squared-exponential kernel decays
@@ -24,6 +25,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -35,12 +37,23 @@
 
 namespace peic::control {
 
+/// GpResidual's query scratch: the GP's workspace and the clamped input.
+class GpResidualWorkspace final : public ResidualWorkspace {
+ public:
+  GpResidualWorkspace(const gp::GpModel& model, int dof) : query(model), x(3 * dof), xc(3 * dof), grad(3 * dof) {}
+  gp::GpWorkspace query;                  // the GP queries' scratch
+  Eigen::VectorXd x, xc, grad;            // the input, with qdd clamped to the data, a gradient
+  int fixed_out[3 * kMaxDof] = {};        // fix_inputs: the fixed inputs beyond the data ...
+  double fixed_xc[3 * kMaxDof] = {};      // ... their clamped values ...
+  double fixed_delta[3 * kMaxDof] = {};   // ... and x - x_c along them
+  int num_fixed_out = 0;
+};
+
 class GpResidual final : public ResidualModelImpl<GpResidual> {
  public:
   /// `model` must outlive this object; its sizes must fit `dof` coordinates.
   /// linear_qdd: extend the mean linearly in qdd beyond the data (above); false: the plain GP.
-  GpResidual(const gp::GpModel& model, int dof, bool linear_qdd = true)
-      : model_(model), ws_(model), dof_(dof), x_(3 * dof), xc_(3 * dof), grad_(3 * dof) {
+  GpResidual(const gp::GpModel& model, int dof, bool linear_qdd = true) : model_(model), dof_(dof) {
     if (model.input_dim() != 3 * dof || model.num_outputs() != dof)
       throw std::invalid_argument("GpResidual: the GP model has " + std::to_string(model.input_dim()) + " inputs and " +
                                   std::to_string(model.num_outputs()) + " outputs; x = (q, qd, qdd) needs " +
@@ -52,102 +65,113 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
     if (linear_qdd) qdd_data_range(model, dof, lo_, hi_);
   }
   int dof() const override { return dof_; }
+  std::unique_ptr<ResidualWorkspace> make_workspace() const override {
+    return std::make_unique<GpResidualWorkspace>(model_, dof_);
+  }
   const gp::GpModel& model() const { return model_; }
   /// The range of input i beyond which the mean is linear (+-inf: no limit; q and qd always).
   double input_lower(int i) const { return lo_[i]; }
   double input_upper(int i) const { return hi_[i]; }
 
-  void predict(const double* x, VecNd& mean, VecNd& var) noexcept override {
-    const bool outside = clamp_into(x);
+  void predict(ResidualWorkspace& base, const double* x, VecNd& mean, VecNd& var) const noexcept override {
+    GpResidualWorkspace& ws = own(base);
+    const bool outside = clamp_into(ws, x);
     mean.resize(dof_);
     var.resize(dof_);
-    gp::predict(model_, ws_, x_, mean, var);  // the variance at the unclamped x
+    gp::predict(model_, ws.query, ws.x, mean, var);  // the variance at the unclamped x
     if (outside)
-      for (int c = 0; c < dof_; ++c) mean[c] = extended_mean(c);
+      for (int c = 0; c < dof_; ++c) mean[c] = extended_mean(ws, c);
   }
 
-  void predict_mean(const double* x, VecNd& mean) noexcept override {
+  void predict_mean(ResidualWorkspace& base, const double* x, VecNd& mean) const noexcept override {
+    GpResidualWorkspace& ws = own(base);
     mean.resize(dof_);
-    if (!clamp_into(x)) {
-      gp::predict_mean(model_, ws_, x_, mean);
+    if (!clamp_into(ws, x)) {
+      gp::predict_mean(model_, ws.query, ws.x, mean);
       return;
     }
-    for (int c = 0; c < dof_; ++c) mean[c] = extended_mean(c);
+    for (int c = 0; c < dof_; ++c) mean[c] = extended_mean(ws, c);
   }
 
   /// Vectorized mean, and for Jets the analytic gradient (predict_mean_grad) by the chain rule.
   template <class T>
-  T mean_channel_t(int channel, const T* x) const {
+  T mean_channel_t(ResidualWorkspace& base, int channel, const T* x) const {
+    GpResidualWorkspace& ws = own(base);
     double xv[3 * kMaxDof];
     for (int i = 0; i < 3 * dof_; ++i) xv[i] = value_of(x[i]);
-    const bool outside = clamp_into(xv);
+    const bool outside = clamp_into(ws, xv);
     if constexpr (std::is_same_v<T, double>) {
-      if (outside) return extended_mean(channel);
-      ws_.dx = x_ - model_.x_offset();
-      return gp::detail::channel_mean(model_.channel(channel), ws_);
+      if (outside) return extended_mean(ws, channel);
+      ws.query.dx = ws.x - model_.x_offset();
+      return gp::detail::channel_mean(model_.channel(channel), ws.query);
     } else {
-      const double mu = outside ? extended_mean(channel) : gp::predict_mean_grad(model_, ws_, channel, x_, grad_);
-      return with_gradient(mu, grad_.data(), x, 3 * dof_);
+      const double mu =
+          outside ? extended_mean(ws, channel) : gp::predict_mean_grad(model_, ws.query, channel, ws.x, ws.grad);
+      return with_gradient(mu, ws.grad.data(), x, 3 * dof_);
     }
   }
 
-  void fix_inputs(const double* x, const int* free, int k, int c0, int c1) noexcept override {
-    clamp_into(x);  // the fixed inputs' part of the kernel at their clamped values
-    num_free_ = k;
+  void fix_inputs(ResidualWorkspace& base, const double* x, const int* free, int k, int c0,
+                  int c1) const noexcept override {
+    GpResidualWorkspace& ws = own(base);
+    clamp_into(ws, x);  // the fixed inputs' part of the kernel at their clamped values
+    ws.num_free = k;
     bool is_free[3 * kMaxDof] = {};
     for (int j = 0; j < k; ++j) {
-      free_[j] = free[j];
+      ws.free[j] = free[j];
       is_free[free[j]] = true;
     }
-    num_fixed_out_ = 0;
+    ws.num_fixed_out = 0;
     for (int i = 0; i < 3 * dof_; ++i)
-      if (!is_free[i] && xc_[i] != x_[i]) {
-        fixed_out_[num_fixed_out_] = i;
-        fixed_xc_[num_fixed_out_] = xc_[i];
-        fixed_delta_[num_fixed_out_++] = x_[i] - xc_[i];
+      if (!is_free[i] && ws.xc[i] != ws.x[i]) {
+        ws.fixed_out[ws.num_fixed_out] = i;
+        ws.fixed_xc[ws.num_fixed_out] = ws.xc[i];
+        ws.fixed_delta[ws.num_fixed_out++] = ws.x[i] - ws.xc[i];
       }
-    for (int c = c0; c < c1; ++c) gp::fix_inputs(model_, ws_, c, xc_.data(), free, k);
+    for (int c = c0; c < c1; ++c) gp::fix_inputs(model_, ws.query, c, ws.xc.data(), free, k);
   }
   /// The prepared query (fix_inputs) with the free inputs at xf; beyond the data the extended
   /// mean, its exact gradient along the free inputs in O(M (k + clamped inputs)).
-  double mean_free(int c, const double* xf, double* grad) noexcept override {
+  double mean_free(ResidualWorkspace& base, int c, const double* xf, double* grad) const noexcept override {
+    GpResidualWorkspace& ws = own(base);
+    const int k = ws.num_free;
     double xfc[kMaxDof];
-    bool outside = num_fixed_out_ > 0;
-    for (int j = 0; j < num_free_; ++j) {
-      xfc[j] = std::clamp(xf[j], lo_[free_[j]], hi_[free_[j]]);
+    bool outside = ws.num_fixed_out > 0;
+    for (int j = 0; j < k; ++j) {
+      xfc[j] = std::clamp(xf[j], lo_[ws.free[j]], hi_[ws.free[j]]);
       outside |= xfc[j] != xf[j];
     }
-    if (!outside) return gp::mean_free(model_, ws_, c, xf, grad);
+    if (!outside) return gp::mean_free(model_, ws.query, c, xf, grad);
     const gp::GpChannel& ch = model_.channel(c);
     const int M = ch.num_basis();
     // the GP at the clamped point: w = alpha e, mean and gradient along the free inputs
     double uf[kMaxDof];
-    auto w = ws_.t.head(M);
-    w = ws_.d_fixed.col(c).head(M);
-    for (int j = 0; j < num_free_; ++j) {
-      const int i = free_[j];
+    auto w = ws.query.t.head(M);
+    w = ws.query.d_fixed.col(c).head(M);
+    for (int j = 0; j < k; ++j) {
+      const int i = ws.free[j];
       uf[j] = ch.sqrt_w[i] * (xfc[j] - model_.x_offset()[i]);
       w.array() += (ch.basis.col(i).array() - uf[j]).square();
     }
     gp::detail::exp_scaled(w, -0.5);
     w.array() *= ch.alpha.array();
     double mu = ch.prior_mean + w.sum();
-    for (int j = 0; j < num_free_; ++j) grad[j] = slope(ch, w, free_[j], uf[j]);
-    auto r = ws_.e.head(M);
+    for (int j = 0; j < k; ++j) grad[j] = slope(ch, w, ws.free[j], uf[j]);
+    auto r = ws.query.e.head(M);
     r.setZero();
-    for (int j = 0; j < num_fixed_out_; ++j) {
-      const int i = fixed_out_[j];
-      const double u = ch.sqrt_w[i] * (fixed_xc_[j] - model_.x_offset()[i]);
-      mu += slope(ch, w, i, u) * fixed_delta_[j];
-      add_cross(ch, w, i, u, fixed_delta_[j], r);
+    for (int j = 0; j < ws.num_fixed_out; ++j) {
+      const int i = ws.fixed_out[j];
+      const double u = ch.sqrt_w[i] * (ws.fixed_xc[j] - model_.x_offset()[i]);
+      mu += slope(ch, w, i, u) * ws.fixed_delta[j];
+      add_cross(ch, w, i, u, ws.fixed_delta[j], r);
     }
-    for (int j = 0; j < num_free_; ++j)
+    for (int j = 0; j < k; ++j)
       if (xfc[j] != xf[j]) {
         mu += grad[j] * (xf[j] - xfc[j]);
-        add_cross(ch, w, free_[j], uf[j], xf[j] - xfc[j], r);
+        add_cross(ch, w, ws.free[j], uf[j], xf[j] - xfc[j], r);
       }
-    for (int j = 0; j < num_free_; ++j)  // cross terms for the free inputs inside the data
-      if (xfc[j] == xf[j]) grad[j] += slope(ch, r, free_[j], uf[j]);
+    for (int j = 0; j < k; ++j)  // cross terms for the free inputs inside the data
+      if (xfc[j] == xf[j]) grad[j] += slope(ch, r, ws.free[j], uf[j]);
     return mu;
   }
 
@@ -172,38 +196,40 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
       }
     }
   }
-  /// x_ = x, xc_ = x with qdd clamped to the data range; true if any entry was clamped.
-  bool clamp_into(const double* x) const noexcept {
+  /// The workspace as this model's (make_workspace() made it: a static cast, no check).
+  static GpResidualWorkspace& own(ResidualWorkspace& ws) noexcept { return static_cast<GpResidualWorkspace&>(ws); }
+  /// ws.x = x, ws.xc = x with qdd clamped to the data range; true if any entry was clamped.
+  bool clamp_into(GpResidualWorkspace& ws, const double* x) const noexcept {
     bool any = false;
     for (int i = 0; i < 3 * dof_; ++i) {
-      x_[i] = x[i];
-      xc_[i] = std::clamp(x[i], lo_[i], hi_[i]);
-      any |= xc_[i] != x[i];
+      ws.x[i] = x[i];
+      ws.xc[i] = std::clamp(x[i], lo_[i], hi_[i]);
+      any |= ws.xc[i] != x[i];
     }
     return any;
   }
-  /// Mean of channel c at x_: the GP at xc_ plus the linear extension along the
-  /// clamped entries B, with its exact gradient in grad_:
+  /// Mean of channel c at ws.x: the GP at ws.xc plus the linear extension along the
+  /// clamped entries B, with its exact gradient in ws.grad:
   ///   d/dx_b = dmu/dx_b(xc) (b in B),
   ///   d/dx_a = dmu/dx_a(xc) + sum_{b in B} d2mu/dx_a dx_b(xc) (x_b - xc_b) (a not in B),
   /// d2mu/dx_a dx_b = s_a s_b sum_j alpha_j e_j (b_ja - u_a)(b_jb - u_b) for a != b.
-  double extended_mean(int c) const noexcept {
+  double extended_mean(GpResidualWorkspace& ws, int c) const noexcept {
     const gp::GpChannel& ch = model_.channel(c);
     const int M = ch.num_basis(), nx = 3 * dof_;
-    double mu = gp::predict_mean_grad(model_, ws_, c, xc_, grad_);  // leaves w = alpha e in ws_.t, u in ws_.u
-    auto w = ws_.t.head(M);
-    auto r = ws_.e.head(M);
+    double mu = gp::predict_mean_grad(model_, ws.query, c, ws.xc, ws.grad);  // leaves w = alpha e in query.t, u in query.u
+    auto w = ws.query.t.head(M);
+    auto r = ws.query.e.head(M);
     r.setZero();
     bool any = false;
     for (int b = 0; b < nx; ++b)
-      if (x_[b] != xc_[b]) {
-        mu += grad_[b] * (x_[b] - xc_[b]);
-        add_cross(ch, w, b, ws_.u[b], x_[b] - xc_[b], r);
+      if (ws.x[b] != ws.xc[b]) {
+        mu += ws.grad[b] * (ws.x[b] - ws.xc[b]);
+        add_cross(ch, w, b, ws.query.u[b], ws.x[b] - ws.xc[b], r);
         any = true;
       }
     if (any)
       for (int a = 0; a < nx; ++a)
-        if (x_[a] == xc_[a]) grad_[a] += slope(ch, r, a, ws_.u[a]);
+        if (ws.x[a] == ws.xc[a]) ws.grad[a] += slope(ch, r, a, ws.query.u[a]);
     return mu;
   }
   /// s_i sum_j v_j (b_ji - u_i): with v = w = alpha e, dmu/dx_i; with v = r, the cross term
@@ -218,16 +244,8 @@ class GpResidual final : public ResidualModelImpl<GpResidual> {
   }
 
   const gp::GpModel& model_;
-  mutable gp::GpWorkspace ws_;  // query scratch: one GpResidual belongs to one controller (thread)
   int dof_;
-  mutable Eigen::VectorXd x_, xc_, grad_;
   std::vector<double> lo_, hi_;
-  int free_[kMaxDof] = {};
-  int num_free_ = 0;
-  int fixed_out_[3 * kMaxDof] = {};      // fix_inputs: the fixed inputs beyond the data ...
-  double fixed_xc_[3 * kMaxDof] = {};     // ... their clamped values ...
-  double fixed_delta_[3 * kMaxDof] = {};  // ... and x - x_c along them
-  int num_fixed_out_ = 0;
 };
 
 }  // namespace peic::control

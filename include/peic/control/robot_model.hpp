@@ -15,7 +15,7 @@ namespace peic::control {
 class RobotModel {
  public:
   /// `model` (and `residual`, may be null) must outlive this object.
-  explicit RobotModel(const DynamicsModel& model, ResidualModel* residual = nullptr)
+  explicit RobotModel(const DynamicsModel& model, const ResidualModel* residual = nullptr)
       : model_(&model), residual_(residual) {
     if (model.dof() > kMaxDof || model.num_actuated() <= 0 || model.num_unactuated() <= 0)
       throw std::invalid_argument("RobotModel: model '" + model.name() + "' needs 0 < n, 0 < m, n + m <= kMaxDof");
@@ -24,16 +24,17 @@ class RobotModel {
   }
 
   const DynamicsModel& model() const { return *model_; }
-  ResidualModel* residual() const { return residual_; }
+  const ResidualModel* residual() const { return residual_; }
   bool has_residual() const { return residual_ != nullptr; }
   int dof() const { return model_->dof(); }
   int n() const { return model_->num_actuated(); }
   int m() const { return model_->num_unactuated(); }
 
   /// Dbar(q), H^gp(q, qd, qdd) and the variances Sigma (all channels; zero
-  /// without a residual model). `x` is scratch of 3 dof entries.
-  void evaluate(const VecNd& q, const VecNd& qd, const VecNd& qdd, MatNd& D, VecNd& H, VecNd& var,
-                double* x) const noexcept {
+  /// without a residual model). `x` is scratch of 3 dof entries; `ws` the residual's workspace
+  /// (residual()->make_workspace(); unused without a residual model).
+  void evaluate(const VecNd& q, const VecNd& qd, const VecNd& qdd, MatNd& D, VecNd& H, VecNd& var, double* x,
+                ResidualWorkspace* ws) const noexcept {
     const int N = dof();
     model_->mass(q, D);
     model_->bias(q, qd, H);
@@ -41,19 +42,19 @@ class RobotModel {
     if (!residual_) return;
     fill_input(q, qd, qdd, x);
     VecNd mean(N);
-    residual_->predict(x, mean, var);
+    residual_->predict(*ws, x, mean, var);
     H += mean;
   }
   /// The same without the variances (means only), for re-evaluations at x*.
-  void evaluate_mean(const VecNd& q, const VecNd& qd, const VecNd& qdd, MatNd& D, VecNd& H,
-                     double* x) const noexcept {
+  void evaluate_mean(const VecNd& q, const VecNd& qd, const VecNd& qdd, MatNd& D, VecNd& H, double* x,
+                     ResidualWorkspace* ws) const noexcept {
     const int N = dof();
     model_->mass(q, D);
     model_->bias(q, qd, H);
     if (!residual_) return;
     fill_input(q, qd, qdd, x);
     VecNd mean(N);
-    residual_->predict_mean(x, mean);
+    residual_->predict_mean(*ws, x, mean);
     H += mean;
   }
 
@@ -70,7 +71,7 @@ class RobotModel {
   }
 
   const DynamicsModel* model_;
-  ResidualModel* residual_;
+  const ResidualModel* residual_;
 };
 
 }  // namespace peic::control
