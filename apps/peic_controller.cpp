@@ -496,6 +496,7 @@ int main(int argc, char** argv) {
       j["n"] = n;
       j["m"] = m;
       j["balance_loss_limit"] = cfg.run.balance_loss_limit;
+      j["reference_ramp_s"] = cfg.trajectory.ramp();
       Json gains;
       const auto& g = cfg.gains;
       const std::pair<const char*, const std::vector<peic::control::ScheduledGain>*> all[] = {

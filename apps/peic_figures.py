@@ -46,7 +46,7 @@ def table_i_markdown(runs):
     by = {(r["controller"], r["nominal"]): r for r in runs}
     head = "| | " + " | ".join(["$S^{n1}$", "$S^{n2}$", "Model-based"]) + " |"
     lines = ["Table I — tracking errors of the rotary inverted pendulum, mean ± one standard deviation (rad), "
-             "t ≥ settle time; measured in simulation (this run) and on hardware (paper).", "", head,
+             "t after the reference ramp; measured in simulation (this run) and on hardware (paper).", "", head,
              "|---|---|---|---|"]
     for k, name in ((0, "\\|e1\\|"), (1, "\\|e2\\|")):
         meas, paper = [], []
@@ -110,13 +110,13 @@ def leg_pa(c):
     return p1, p2
 
 
-def add_error_bounds(out_dir, runs, kappa=3.0, settle_s=2.0):
+def add_error_bounds(out_dir, runs, kappa=3.0):
     """Estimated ultimate bound of the external error, Lemma 1 / Fig. 4(f).
 
     Per actuated coordinate i the external loop is e'' = -kp e - kd e' + o,
     eq. (26), with |o| <= o_max = kappa sqrt(max Sigma_a,i) / Dbar_ii (Lemma 1,
     eq. (18), kappa = 3 standing in for the RKHS-norm term; Dbar_ii = 0.15 for
-    the leg nominal; max over the run after settling). For a stable linear loop
+    the leg nominal; max over the run's statistics window, after the reference ramp). For a stable linear loop
     driven by any |o| <= o_max the tight worst-case bounds are
     |e| <= o_max ||h||_1 and |e'| <= o_max ||h'||_1, h the impulse response
     from o to e (the L1 norms integrated numerically); the two coordinates
@@ -128,7 +128,7 @@ def add_error_bounds(out_dir, runs, kappa=3.0, settle_s=2.0):
             continue
         c = read_columns(os.path.join(out_dir, r["csv"]))
         t = np.array(c["t"])
-        keep = t >= settle_s
+        keep = t >= r["settle_s"]  # the run's statistics window: after its reference ramp
         if r.get("diverged") and r.get("diverge_time_s"):
             keep &= t < r["diverge_time_s"]
         e2 = ed2 = 0.0
@@ -150,7 +150,7 @@ def add_error_bounds(out_dir, runs, kappa=3.0, settle_s=2.0):
                             "source": f"Lemma 1, kappa = {kappa:g}, GP variance"}
 
 
-def figure_4(out_dir, runs, path, settle_s=2.0):
+def figure_4(out_dir, runs, path):
     """Fig. 4: (a) motion and (b) errors under PEIC, (c) motion under EIC, (d)/(e) p_a under PEIC/EIC, (f) error plane."""
     plt = _plt()
     by = {(r["controller"], r["nominal"]): r for r in runs}

@@ -18,6 +18,9 @@ plant:
   mjcf: models/furuta/furuta.xml
 rate_hz: 400
 duration_s: 30
+# The reference ramps in over 3 s, as in the GP runs it is compared with in
+# Table I (one ramp for every controller of the table; statistics after it).
+reference_ramp_s: 3.0
 input_limits: [10]          # V, the amplifier range (= MJCF ctrlrange)
 balance_loss_limit: 0.3     # rad, |theta2| beyond this ends the run
 trajectory:                 # theta1^d = 0.5 sin t + 0.3 sin 1.5t rad (Sec. V)

@@ -22,8 +22,8 @@ TEST(Config, FurutaPhysicalLoads) {
   ASSERT_EQ(c.controller.gains.kp2.size(), 1u);
   EXPECT_DOUBLE_EQ(c.controller.gains.kp2[0](0.1), 1050);  // 1000 + 500 * 0.1
   VecNd q, qd, qdd;
-  c.controller.trajectory.eval(1.0, q, qd, qdd);
-  EXPECT_NEAR(q[0], 0.5 * std::sin(1.0) + 0.3 * std::sin(1.5), 1e-15);
+  c.controller.trajectory.eval(4.0, q, qd, qdd);  // after the 3 s ramp: the paper's reference itself
+  EXPECT_NEAR(q[0], 0.5 * std::sin(4.0) + 0.3 * std::sin(6.0), 1e-15);
 }
 
 TEST(Config, LegPeicLoadsWithBroadcastGains) {
@@ -34,7 +34,8 @@ TEST(Config, LegPeicLoadsWithBroadcastGains) {
   EXPECT_EQ(c.controller.gains.kp2.size(), 1u);
   EXPECT_DOUBLE_EQ(c.controller.trajectory.ramp(), 1.0);  // reference_ramp_s
   EXPECT_DOUBLE_EQ(c.controller.controller_config().reference.ramp(), 1.0);
-  EXPECT_DOUBLE_EQ(load_experiment_config(kDir + "furuta_eic_physical.yaml").controller.trajectory.ramp(), 0.0);
+  // Table I: the model-based row ramps in as the GP rows do
+  EXPECT_DOUBLE_EQ(load_experiment_config(kDir + "furuta_eic_physical.yaml").controller.trajectory.ramp(), 3.0);
 }
 
 std::string variant(const std::string& from, const std::string& to) {
