@@ -35,11 +35,11 @@ struct Avx2 {
   }
 };
 
+// constant-initialized: no guard to check on each query
+constexpr KernelTable kAvx2Kernels = kernel_table<Avx2>();
+
 }  // namespace
 
-const KernelTable& avx2_kernels() noexcept {
-  static const KernelTable k = kernel_table<Avx2>();
-  return k;
-}
+const KernelTable& avx2_kernels() noexcept { return kAvx2Kernels; }
 
 }  // namespace peic::gp::detail

@@ -35,11 +35,11 @@ struct Avx512 {
   }
 };
 
+// constant-initialized: no guard to check on each query
+constexpr KernelTable kAvx512Kernels = kernel_table<Avx512>();
+
 }  // namespace
 
-const KernelTable& avx512_kernels() noexcept {
-  static const KernelTable k = kernel_table<Avx512>();
-  return k;
-}
+const KernelTable& avx512_kernels() noexcept { return kAvx512Kernels; }
 
 }  // namespace peic::gp::detail

@@ -168,8 +168,8 @@ inline double quad_form_simd(const double* P, int M, const double* e, double* t)
 }
 
 template <class S>
-inline KernelTable kernel_table() noexcept {
-  KernelTable k;
+constexpr KernelTable kernel_table() noexcept {
+  KernelTable k{};
   k.exp_scaled = [](double* v, int M, double s) noexcept { exp_scaled_simd<S>(v, M, s); };
   k.basis_exp = [](const double* B, const double* u, int nx, int M, const double* alpha, double* e) noexcept {
     return basis_exp_simd<S>(B, u, nx, M, alpha, e);
