@@ -1,6 +1,7 @@
 // rt::Doorbell: a ring is never lost (a waiter that read the count before the
 // ring wakes, or does not sleep at all), and a wait without a ring ends at its
-// deadline.
+// deadline, never earlier (a wake-up left over from an earlier wait puts it back
+// to sleep).
 #include "peic/rt/doorbell.hpp"
 
 #include <gtest/gtest.h>

@@ -18,7 +18,8 @@ class Doorbell {
   void ring() noexcept;
 
   /// Sleeps while no ring came after `seen` was read (rings() == seen), at most until
-  /// until_ns (CLOCK_MONOTONIC). True when it rang; false at the time or on a signal.
+  /// until_ns (CLOCK_MONOTONIC). True when it rang; false at the time or on a signal, never
+  /// earlier: a wake-up left over from an earlier wait puts it back to sleep.
   bool wait(std::uint32_t seen, std::int64_t until_ns) noexcept;
 
  private:
