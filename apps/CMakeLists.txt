@@ -34,6 +34,8 @@ peic_app(peic_gp SOURCES peic_gp.cpp LIBS peic_cli peic::peic)
 
 # peic_closed_loop: runs one experiment config in-process (controller + MuJoCo plant + sensors).
 peic_app(peic_closed_loop SOURCES closed_loop_main.cpp LIBS peic_cli peic_experiment_lib)
+# peic_error_bound: the ultimate bound of a run's external error, eq. (26) (Fig. 4(f)).
+peic_app(peic_error_bound SOURCES peic_error_bound.cpp LIBS peic_cli peic::peic)
 peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic_cli peic::peic peic::sim)
 
 # The two processes of a run over LCM: the MuJoCo plant and the real-time controller.

@@ -110,44 +110,28 @@ def leg_pa(c):
     return p1, p2
 
 
-def add_error_bounds(out_dir, runs, kappa=3.0):
-    """Estimated ultimate bound of the external error, Lemma 1 / Fig. 4(f).
+def figure_4f(ax, c, bound):
+    """Fig. 4(f): the error trajectory in the (||e_a||, ||e_a'||) plane, log axes, with the bound's box.
 
-    Per actuated coordinate i the external loop is e'' = -kp e - kd e' + o,
-    eq. (26), with |o| <= o_max = kappa sqrt(max Sigma_a,i) / Dbar_ii (Lemma 1,
-    eq. (18), kappa = 3 standing in for the RKHS-norm term; Dbar_ii = 0.15 for
-    the leg nominal; max over the run's statistics window, after the reference ramp). For a stable linear loop
-    driven by any |o| <= o_max the tight worst-case bounds are
-    |e| <= o_max ||h||_1 and |e'| <= o_max ||h'||_1, h the impulse response
-    from o to e (the L1 norms integrated numerically); the two coordinates
-    combine in quadrature into the ellipse drawn in Fig. 4(f).
-    """
-    import numpy as np
-    for r in runs:
-        if r["controller"] != "peic-gp" or not r.get("gains"):
-            continue
-        c = read_columns(os.path.join(out_dir, r["csv"]))
-        t = np.array(c["t"])
-        keep = t >= r["settle_s"]  # the run's statistics window: after its reference ramp
-        if r.get("diverged") and r.get("diverge_time_s"):
-            keep &= t < r["diverge_time_s"]
-        e2 = ed2 = 0.0
-        for i in range(2):
-            kp, kd = r["gains"]["kp1"][i]["k0"], r["gains"]["kd1"][i]["k0"]
-            sig = max(np.array(c[f"var{i + 1}"])[keep].max(initial=0.0), 0.0)
-            o = kappa * math.sqrt(sig) / 0.15
-            # impulse response of e'' + kd e' + kp e = delta: x' = A x, x(0) = (0, 1)
-            A = np.array([[0.0, 1.0], [-kp, -kd]])
-            w, V = np.linalg.eig(A)
-            T = 40.0 / min(abs(w.real))
-            ts = np.linspace(0.0, T, 200001)
-            x0 = np.linalg.solve(V, np.array([0.0, 1.0]))
-            h = np.real((V[:, None, :] * (x0 * np.exp(np.outer(ts, w)))[None, :, :]).sum(axis=2))
-            dt = ts[1] - ts[0]
-            e2 += (o * np.abs(h[0]).sum() * dt) ** 2
-            ed2 += (o * np.abs(h[1]).sum() * dt) ** 2
-        r["error_bound"] = {"e": math.sqrt(e2), "edot": math.sqrt(ed2), "kappa": kappa,
-                            "source": f"Lemma 1, kappa = {kappa:g}, GP variance"}
+    The box is what the L1 route of peic_error_bound gives: ||e_a|| <= e_bound and
+    ||e_a'|| <= edot_bound (eq. (26), constants fitted on the fit window); the
+    legend gives the fraction of the check window's samples inside it."""
+    (f0, f1), (c0, c1) = bound["fit_window_s"], bound["check_window_s"]
+    for (lo, hi, colr, what) in ((f0, f1, "tab:blue", "fit"), (c0, c1, "tab:orange", "check")):
+        k = [i for i, t in enumerate(c["t"]) if lo <= t < hi]
+        ax.plot([max(c["e_norm"][i], 1e-6) for i in k], [max(c["edot_norm"][i], 1e-6) for i in k], ".", ms=1.5,
+                color=colr, label=f"{what} window, t in [{lo:.0f}, {hi:.0f}) s")
+    e, ed = bound["e_bound"], bound["edot_bound"]
+    ax.plot([1e-4, e, e], [ed, ed, 1e-3], "k--", lw=1.0,
+            label=f"ultimate bound (L1 route): {100 * bound['inside_check']:.1f} % of the check window inside")
+    lyap = bound["lyapunov"]["x_bound"]
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(1e-4, max(3 * e, 1e-2))
+    ax.set_ylim(1e-3, max(3 * ed, 1e-1))
+    lem = bound["lyapunov"]["x_bound_with_lemma1"]
+    ax.text(0.02, 0.03, f"||e_a|| <= {e:.3g} rad, ||e_a'|| <= {ed:.3g} rad/s; Lyapunov route ||x|| <= {lyap:.3g}, "
+            f"{lem:.2g} with Lemma 1's GP term", transform=ax.transAxes, fontsize=6.5)
 
 
 def figure_4(out_dir, runs, path):
@@ -173,22 +157,11 @@ def figure_4(out_dir, runs, path):
         p1, p2 = leg_pa(c)
         ax[3].plot(t, p1, lw=0.9, label="$p_{a1}$")
         ax[3].plot(t, p2, lw=0.9, label="$p_{a2}$")
-        # (f): ||e_a|| vs ||edot_a|| with an estimated bound (the run's own ultimate bound after settling)
-        ea = [math.hypot(a, b) for a, b in zip(c["e1"], c["e2"])]
-        # edot_a from the true velocities minus the reference rates (finite difference of the reference)
-        dt = t[1] - t[0] if len(t) > 1 else 1.0
-        edot = []
-        for k in range(len(t)):
-            k0, k1 = max(k - 1, 0), min(k + 1, len(t) - 1)
-            r1 = (c["ref1"][k1] - c["ref1"][k0]) / ((k1 - k0) * dt or 1.0)
-            r2 = (c["ref2"][k1] - c["ref2"][k0]) / ((k1 - k0) * dt or 1.0)
-            edot.append(math.hypot(c["qd1"][k] - r1, c["qd2"][k] - r2))
-        ax[5].plot(ea, edot, lw=0.5, color="tab:blue", label="error trajectory (PEIC)")
+        # (f): ||e_a|| vs ||e_a'|| (true states, exact reference rates) and the ultimate bound of eq. (26)
+        # that peic_error_bound fitted on the first half of the statistics window and checked on the second
         bound = peic.get("error_bound")
         if bound:
-            th = [i * math.pi / 100 for i in range(51)]
-            ax[5].plot([bound["e"] * math.cos(a) for a in th], [bound["edot"] * math.sin(a) for a in th], "k--",
-                       label=f"estimated bound ({bound['source']})")
+            figure_4f(ax[5], read_columns(os.path.join(out_dir, bound["csv"])), bound)
     if eic:
         c = read_columns(os.path.join(out_dir, eic["csv"]))
         t = c["t"]

@@ -11,11 +11,16 @@ function(peic_test_area area label)
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
     target_compile_definitions(${name} PRIVATE
       PEIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PEIC_BINARY_DIR="${PROJECT_BINARY_DIR}")
-    set(_labels ${label})
+    gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120)
     if(name IN_LIST PEIC_UNIT_TESTS_${area})
-      list(APPEND _labels unit)
+      # a second label: a list does not pass through gtest_discover_tests' PROPERTIES, so
+      # the discovered tests (${name}_TESTS) are relabelled by a file ctest reads after them
+      set(_relabel ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+      file(WRITE ${_relabel} "foreach(t IN LISTS ${name}_TESTS)\n"
+                             "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${label};unit\")\n"
+                             "endforeach()\n")
+      set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_relabel})
     endif()
-    gtest_discover_tests(${name} PROPERTIES LABELS "${_labels}" DISCOVERY_TIMEOUT 120)
   endforeach()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/extra.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${area}/extra.cmake)
@@ -28,7 +33,7 @@ if(PEIC_BUILD_APPS)
   peic_test_area(dynamics unit peic::sim)
   peic_test_area(sim unit peic::sim)
   # The control-law tests are unit tests too; the closed-loop ones only stability tests.
-  set(PEIC_UNIT_TESTS_control laws_test gp_residual_test analysis_test config_test)
+  set(PEIC_UNIT_TESTS_control laws_test gp_residual_test analysis_test config_test error_bound_test)
   peic_test_area(control stability peic::sim)
   peic_test_area(lcm unit peic::lcm)
   peic_test_area(apps integration peic::sim peic::lcm)

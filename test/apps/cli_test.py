@@ -168,6 +168,7 @@ def programs(tmp):
         "peic_learn": (["--config", config("furuta_eic_gp_n1.yaml")], "--seed", "2"),
         "peic_lcm_log": ([log], "--channel", "PEIC_STATE"),
         "peic_lcm_inject": (["--channel", "PEIC_STATE", "--kind", "garbage"], "--count", "1"),
+        "peic_error_bound": (["--config", cfg, "--run", os.path.join(tmp, "run.csv")], "--eta", "0.9"),
         "peic_lcm_fault_proxy": (["--plant-url", "udpm://239.255.76.67:7601?ttl=0",
                                   "--controller-url", "udpm://239.255.76.67:7602?ttl=0"], "--drop", "0.1"),
     }
@@ -223,6 +224,31 @@ class Usage(unittest.TestCase):
                 ("peic_closed_loop", [cfg, "--stall", "1,x,2"], "--stall expects T,HOLD,ZERO")):
             with self.subTest(program=name, args=args):
                 self.assertIn(expect, self.run_usage(name, args))
+
+
+class ErrorBound(unittest.TestCase):
+    """peic_error_bound refuses a run that is not the config's, and a file without a column it needs."""
+
+    def run_bound(self, tmp, rows, header="t,q1,q2,qd1,qd2,ref1"):
+        path = os.path.join(tmp, "run.csv")
+        with open(path, "w") as f:
+            f.write(header + "\n" + "".join(",".join(repr(x) for x in r) + "\n" for r in rows))
+        return subprocess.run([tool("peic_error_bound"), "--config", config("furuta_eic_physical.yaml"), "--run", path,
+                               "--repo", ARGS.repo], capture_output=True, text=True, timeout=60)
+
+    def test_a_reference_other_than_the_configs_is_refused(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = [(k * 0.0025, 0.0, 0.0, 0.0, 0.0, 0.0) for k in range(4000)]  # ref 0: not the config's sines
+            r = self.run_bound(tmp, rows)
+            self.assertEqual(r.returncode, 1, r.stderr)
+            self.assertIn("is not the config's trajectory", r.stderr)
+            self.assertFalse(os.path.exists(os.path.join(tmp, "run.bound.json")))
+
+    def test_a_missing_column_is_named(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            r = self.run_bound(tmp, [(0.0, 0.0, 0.0, 0.0, 0.0)], header="t,q1,q2,qd1,qd2")
+            self.assertEqual(r.returncode, 1, r.stderr)
+            self.assertIn("ref1", r.stderr)
 
 
 class Json(unittest.TestCase):

@@ -66,6 +66,16 @@ class Experiment(unittest.TestCase):
         self.assertLessEqual(peic["e_abs_max"][1], 0.1)
         self.assertTrue(eic["diverged"])
 
+    def test_leg_peic_has_an_ultimate_bound_fitted_and_checked_on_different_halves(self):
+        b = self.results["leg"][("peic-gp", "leg")]["error_bound"]
+        (f0, f1), (c0, c1) = b["fit_window_s"], b["check_window_s"]
+        self.assertLessEqual(f1, c0)  # fitted on one window, checked on another
+        self.assertGreater(b["check_samples"], 100)
+        self.assertTrue(0.0 <= b["inside_check"] <= 1.0)
+        self.assertGreater(b["e_bound"], 0.0)
+        self.assertIn("L1", b["method"])
+        self.assertTrue(os.path.exists(os.path.join(self.tmp, "leg", b["csv"])))
+
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
