@@ -120,9 +120,11 @@ LinearizedLoop linearize_closed_loop(const DynamicsModel& plant, BalanceControll
                                      double rate_hz, double velocity_cutoff_hz) {
   const int N = plant.dof(), n = plant.num_actuated();
   if (controller.robot_model().dof() != N) throw std::invalid_argument("linearize_closed_loop: sizes differ");
-  // kReference is state-independent feedforward (zero on the zero reference at t = 0)
+  // kReference is state-independent feedforward (zero on the zero reference at t = 0);
+  // kImplicit is a static function of the reading; kFiltered carries state from step to step
   if (controller.config().bem_derivative == BemDerivative::kFiltered)
-    throw std::invalid_argument("linearize_closed_loop: needs a static law (BEM derivative neglect or reference)");
+    throw std::invalid_argument(
+        "linearize_closed_loop: needs a static law (BEM derivative neglect, reference or implicit)");
   // controller Jacobians, central differences, fresh state per evaluation
   auto u_of = [&](const VecNd& q, const VecNd& qd) {
     SensorReading s;

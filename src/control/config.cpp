@@ -86,7 +86,8 @@ control::ControllerSetup load_checked(const std::string& path) {
       if (d == "neglect") c.bem_derivative = control::BemDerivative::kNeglect;
       else if (d == "filtered") c.bem_derivative = control::BemDerivative::kFiltered;
       else if (d == "reference") c.bem_derivative = control::BemDerivative::kReference;
-      else r.fail("controller.bem.derivative", "expected neglect, filtered or reference");
+      else if (d == "implicit") c.bem_derivative = control::BemDerivative::kImplicit;
+      else r.fail("controller.bem.derivative", "expected neglect, filtered, reference or implicit");
     }
     c.bem_derivative_cutoff_hz = r.num_or(b, "controller.bem", "derivative_cutoff_hz", c.bem_derivative_cutoff_hz);
     c.bem_filter_hz = r.num_or(b, "controller.bem", "filter_hz", c.bem_filter_hz);

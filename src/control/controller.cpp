@@ -44,6 +44,8 @@ void reset(const ControllerModel& model, ControllerData& d) {
   d.qe.setZero(m);
   d.qe_solve.setZero(m);
   d.qe_ddot.setZero(m);
+  d.qddda_ref.setZero(n);
+  d.qdddda_ref.setZero(n);
   for (VecNd& v : d.qe_ref) v.setZero(m);
   d.ref_q.setZero(N);
   d.ref_qd.setZero(N);
@@ -262,6 +264,100 @@ void reference_bem_derivatives(const ControllerModel& model, double t, Controlle
   d.qe_ddot = (d.qe_ref[2] - 2.0 * d.qe_ref[1] + d.qe_ref[0]) / (h * h);
 }
 
+/// Gamma(q_u; q_a, qd_a, v^ext) of eq. (4) at qd_u = qdd_u = 0, as the BEM solve builds it
+/// (bem.hpp): [Dbar (v, 0) + Hbar(q, (qd_a, 0)) + mu(q, (qd_a, 0), (v, 0))]_u. T: double or Jet.
+template <class T>
+void bem_residual(const RobotModel& robot, ResidualWorkspace* ws, const T* qa, const T* qu, const T* qda, const T* v,
+                  T* res) noexcept {
+  const int n = robot.n(), m = robot.m(), N = n + m;
+  VecN<T> q(N), qd(N);
+  for (int i = 0; i < n; ++i) {
+    q[i] = qa[i];
+    qd[i] = qda[i];
+  }
+  for (int i = 0; i < m; ++i) {
+    q[n + i] = qu[i];
+    qd[n + i] = T(0.0);
+  }
+  MatN<T> D(N, N);
+  VecN<T> H(N);
+  robot.model().mass(q, D);
+  robot.model().bias(q, qd, H);
+  T x[3 * kMaxDof];
+  for (int i = 0; i < N; ++i) {
+    x[i] = q[i];
+    x[N + i] = qd[i];
+    x[2 * N + i] = i < n ? v[i] : T(0.0);
+  }
+  for (int i = 0; i < m; ++i) {
+    T r = H[n + i];
+    for (int j = 0; j < n; ++j) r += D(n + i, j) * v[j];
+    if (robot.has_residual()) r += robot.residual()->mean_channel(*ws, n + i, x);
+    res[i] = r;
+  }
+}
+
+/// kImplicit: qdot_u^e, qddot_u^e from the implicit-function derivative of Gamma(qhat_u^e; p) = 0
+/// along qdd_a = v^ext (controller.hpp). Two Jet2 evaluations of Gamma: the directional
+/// derivatives along p' and p'', and dGamma/dq_u (m <= 2 columns).
+void implicit_bem_derivatives(const ControllerModel& model, const SensorReading& s, double t,
+                              ControllerData& d) noexcept {
+  const RobotModel& robot = model.robot;
+  const int n = robot.n(), m = robot.m();
+  model.config.reference.eval_higher(t, d.qddda_ref, d.qdddda_ref);
+  Jet2 qa[kMaxDof], qda[kMaxDof], v[kMaxDof], qu[2], r[2];
+  for (int j = 0; j < n; ++j) {
+    const double edd = d.v_ext[j] - d.qdda_ref[j];                                        // qdd_a = v^ext
+    const double vd = d.qddda_ref[j] - d.kp1[j] * d.ed_a[j] - d.kd1[j] * edd;             // v'
+    const double vdd = d.qdddda_ref[j] - d.kp1[j] * edd - d.kd1[j] * (vd - d.qddda_ref[j]);  // v''
+    qa[j] = Jet2(s.q[j]);
+    qa[j].v << s.qd[j], d.v_ext[j];
+    qda[j] = Jet2(s.qd[j]);
+    qda[j].v << d.v_ext[j], vd;
+    v[j] = Jet2(d.v_ext[j]);
+    v[j].v << vd, vdd;
+  }
+  for (int i = 0; i < m; ++i) qu[i] = Jet2(d.qe_solve[i]);
+  bem_residual(robot, d.residual_ws.get(), qa, qu, qda, v, r);
+  double g1[2], g2[2];
+  for (int i = 0; i < m; ++i) {
+    g1[i] = r[i].v[0];  // Gamma_p p'
+    g2[i] = r[i].v[1];  // Gamma_p p''
+  }
+  for (int j = 0; j < n; ++j) {
+    qa[j].v.setZero();
+    qda[j].v.setZero();
+    v[j].v.setZero();
+  }
+  for (int i = 0; i < m; ++i) qu[i] = Jet2(d.qe_solve[i], i);
+  bem_residual(robot, d.residual_ws.get(), qa, qu, qda, v, r);
+  // qdot_u^e = -Gamma_u^-1 Gamma_p p', qddot_u^e = -Gamma_u^-1 Gamma_p p''
+  bool ok = true;
+  if (m == 1) {
+    const double gu = r[0].v[0];
+    ok = std::abs(gu) > 1e-12 && std::isfinite(gu);
+    if (ok) {
+      d.qe_dot[0] = -g1[0] / gu;
+      d.qe_ddot[0] = -g2[0] / gu;
+    }
+  } else {
+    const double a = r[0].v[0], b = r[0].v[1], c = r[1].v[0], e = r[1].v[1];
+    const double det = a * e - b * c, scale = std::abs(a * e) + std::abs(b * c);
+    ok = std::isfinite(det) && std::abs(det) > 1e-12 * scale && scale > 0.0;
+    if (ok) {
+      d.qe_dot[0] = -(e * g1[0] - b * g1[1]) / det;
+      d.qe_dot[1] = -(a * g1[1] - c * g1[0]) / det;
+      d.qe_ddot[0] = -(e * g2[0] - b * g2[1]) / det;
+      d.qe_ddot[1] = -(a * g2[1] - c * g2[0]) / det;
+    }
+  }
+  if (!ok || !d.qe_dot.allFinite() || !d.qe_ddot.allFinite()) {
+    d.qe_dot.setZero(m);
+    d.qe_ddot.setZero(m);
+    ++d.implicit_failures;
+  }
+}
+
 }  // namespace
 
 void step(const ControllerModel& model, ControllerData& d, const SensorReading& s, double t, Command& out) noexcept {
@@ -299,12 +395,14 @@ void step(const ControllerModel& model, ControllerData& d, const SensorReading& 
     d.qe_dot = a * d.qe_dot + (1.0 - a) * (d.qe - d.qe_prev) / dt;
   } else if (cfg.bem_derivative == BemDerivative::kReference) {
     reference_bem_derivatives(model, t, d);
+  } else if (cfg.bem_derivative == BemDerivative::kImplicit) {
+    implicit_bem_derivatives(model, s, t, d);
   } else {
     d.qe_dot.setZero(m);
   }
   d.qe_prev = d.qe;
   d.started = true;
-  // eq. (21); qddot_u^e = 0 unless kReference
+  // eq. (21); qddot_u^e = 0 unless kReference or kImplicit
   d.e_u = s.q.tail(m) - d.qe;
   d.v_u_int = d.qe_ddot - d.kp2.cwiseProduct(d.e_u) - d.kd2.cwiseProduct(s.qd.tail(m) - d.qe_dot);
   // law-specific qdd*, then u = [Dbar qdd* + H^gp]_a

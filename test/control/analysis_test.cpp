@@ -3,6 +3,8 @@
 // behind the gains in configs/ (configs/README.md).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <cstdio>
 
@@ -105,6 +107,13 @@ void print(const char* what, const LinearizedLoop& L) {
               L.max_real_pole, L.spectral_radius);
   for (int i = 0; i < L.poles.size(); ++i) std::printf(" (%.2f%+.2fj)", L.poles[i].real(), L.poles[i].imag());
   std::printf("\n");
+}
+
+/// The sampled loop's largest-modulus pole z as s = ln(z) * rate.
+std::complex<double> worst_sampled_pole(const LinearizedLoop& L, double rate) {
+  int k = 0;
+  L.poles_discrete.cwiseAbs().maxCoeff(&k);
+  return std::log(L.poles_discrete[k]) * rate;
 }
 
 // The paper's Furuta gains on the catalog physical model: stable, also
@@ -213,5 +222,194 @@ TEST(Poles, LegPaperGainsUnstableConfiguredGainsStable) {
   EXPECT_GT(Le.spectral_radius, 1.0 - 1e-6);
 }
 
+
+// ---- The readings of eq. (21) (configs/README.md, "Gains and the pole analysis").
+// Exact model, linearized about upright, zero reference: q_aa decouples (eq. (24a):
+// s^2 + kd1_aa s + kp1_aa) and the q_au/q_u loop has the characteristic polynomial
+//   p(s) = s^2 (s^2 + kd2 s + kp2) + (1 - a s^2) r(s),   a = D33 / (m3 g lc3),
+// neglect:  r(s) = kp2 (kd1 s + kp1);
+// implicit: r(s) = C s + D = -[s^2 (s^2 + kd2 s + kp2) mod (s^2 + kd1 s + kp1)],
+//           q0 = kp2 - kp1 - kd1 (kd2 - kd1), C = kd1 q0 + kp1 (kd2 - kd1), D = kp1 q0
+// (kp1, kd1: the q_au gains).
+Eigen::VectorXd leg_quartic(double a, double kp1, double kd1, double kp2, double kd2, BemDerivative reading) {
+  double C = kp2 * kd1, D = kp2 * kp1;
+  if (reading == BemDerivative::kImplicit) {
+    const double q0 = kp2 - kp1 - kd1 * (kd2 - kd1);
+    C = kd1 * q0 + kp1 * (kd2 - kd1);
+    D = kp1 * q0;
+  }
+  Eigen::VectorXd c(5);  // s^4 + c1 s^3 + c2 s^2 + c3 s + c4
+  c << 1.0, kd2 - a * C, kp2 - a * D, C, D;
+  return c;
+}
+
+Eigen::VectorXcd poly_roots(const Eigen::VectorXd& c) {  // monic, companion matrix
+  const int d = int(c.size()) - 1;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(d, d);
+  for (int j = 0; j < d; ++j) M(0, j) = -c[j + 1] / c[0];
+  for (int i = 1; i < d; ++i) M(i, i - 1) = 1.0;
+  return Eigen::EigenSolver<Eigen::MatrixXd>(M).eigenvalues();
+}
+
+/// Routh-Hurwitz for a monic quartic: every coefficient > 0, c1 c2 > c3, (c1 c2 - c3) c3 > c1^2 c4.
+bool routh_stable(const Eigen::VectorXd& c) {
+  return (c.tail(4).array() > 0).all() && c[1] * c[2] > c[3] && (c[1] * c[2] - c[3]) * c[3] > c[1] * c[1] * c[4];
+}
+
+/// The largest distance from a derived root to its nearest linearized pole (each pole used once).
+double root_mismatch(const Eigen::VectorXcd& derived, const Eigen::VectorXcd& poles) {
+  std::vector<bool> used(poles.size(), false);
+  double worst = 0.0;
+  for (int i = 0; i < derived.size(); ++i) {
+    int best = -1;
+    for (int j = 0; j < poles.size(); ++j)
+      if (!used[j] && (best < 0 || std::abs(poles[j] - derived[i]) < std::abs(poles[best] - derived[i]))) best = j;
+    if (best < 0) return 1e300;
+    used[best] = true;
+    worst = std::max(worst, std::abs(poles[best] - derived[i]));
+  }
+  return worst;
+}
+
+/// The leg of models/leg/leg.urdf without joint damping (the derived polynomial has none), the
+/// top link a uniform rod of length L3 (lc3 = L3 / 2, I3 = m3 L3^2 / 12: a = 2 L3 / (3 g)), links 1
+/// and 2 with mass, COM and inertia scaled by `lower`. L3 <= 0: the top link of the URDF.
+std::unique_ptr<PhysicalModel> leg_variant(double L3, double lower) {
+  const RobotDescription rd = robot_description("leg");
+  const RigidBodyChain src = load_urdf_chain(std::string(PEIC_SOURCE_DIR) + "/models/leg/leg.urdf");
+  RigidBodyChain chain;
+  for (int i = 0; i < 3; ++i) {
+    RigidBody b = src.body(i);
+    b.damping = 0.0;
+    if (i < 2) {
+      b.mass *= lower;
+      b.com *= lower;
+      b.inertia_com *= lower;
+    } else if (L3 > 0) {
+      b.com = Eigen::Vector3d(0, 0, 0.5 * L3);
+      const double ic = b.mass * L3 * L3 / 12, iz = b.inertia_com(2, 2);
+      b.inertia_com = Eigen::Vector3d(ic, ic, iz).asDiagonal();
+    }
+    chain.add_body(b);
+  }
+  return std::make_unique<PhysicalModel>(chain, std::vector<std::string>{"yaw", "hip"},
+                                         std::vector<std::string>{"top"}, rd.drives, "leg-variant",
+                                         rd.joint_from_model);
+}
+
+/// a = D33 / (m3 g lc3) of a model at upright: D33 over -dH3/dq3 (central difference).
+double leg_a(const DynamicsModel& m) {
+  MatNd D;
+  VecNd Hp, Hm, q = VecNd::Zero(3), z = VecNd::Zero(3);
+  m.mass(q, D);
+  q[2] = 1e-6;
+  m.bias(q, z, Hp);
+  q[2] = -1e-6;
+  m.bias(q, z, Hm);
+  return D(2, 2) / (-(Hp[2] - Hm[2]) / 2e-6);
+}
+
+struct LegGains {
+  double kp_aa, kd_aa, kp_au, kd_au, kp2, kd2;
+};
+constexpr LegGains kPaperLeg{15, 3, 15, 3, 25, 5.5};            // Sec. V, Sigma = 0
+constexpr LegGains kConfiguredLeg{50, 14, 12.5, 5, 800, 120};   // configs/leg_*.yaml, Sigma = 0
+
+/// Derived roots: the q_aa pair and the quartic.
+Eigen::VectorXcd leg_derived_roots(double a, const LegGains& g, BemDerivative reading) {
+  Eigen::VectorXd aa(3);
+  aa << 1.0, g.kd_aa, g.kp_aa;
+  Eigen::VectorXcd r(6);
+  r << poly_roots(aa), poly_roots(leg_quartic(a, g.kp_au, g.kd_au, g.kp2, g.kd2, reading));
+  return r;
+}
+
+LinearizedLoop leg_loop(const DynamicsModel& model, const DynamicsModel& plant, const LegGains& g,
+                        BemDerivative reading) {
+  RobotModel rm(model);
+  ControllerConfig cfg = leg_config(g.kp_aa, g.kd_aa, g.kp_au, g.kd_au, g.kp2, g.kd2);
+  cfg.bem_derivative = reading;
+  PeicController c(rm, cfg);
+  return linearize_closed_loop(plant, c, VecNd::Zero(3), 200, 50);
+}
+
+// The derived polynomials against linearize_closed_loop (finite differences of the real
+// step()): neglect and the implicit BEM derivative (kImplicit), paper and configured gains.
+TEST(Poles, LegDerivedPolynomialsMatchTheLinearizedStep) {
+  auto m = leg_variant(0.0, 1.0);
+  const double a = leg_a(*m);
+  EXPECT_NEAR(a, 0.0204, 0.0005);  // (I3 + m3 lc3^2) / (m3 g lc3) of leg.urdf
+  for (BemDerivative reading : {BemDerivative::kNeglect, BemDerivative::kImplicit}) {
+    for (const LegGains& g : {kPaperLeg, kConfiguredLeg}) {
+      const LinearizedLoop L = leg_loop(*m, *m, g, reading);
+      const Eigen::VectorXcd derived = leg_derived_roots(a, g, reading);
+      char what[128];
+      std::snprintf(what, sizeof what, "leg PEIC %s (%g, %g; %g, %g; %g, %g), damping-free leg.urdf",
+                    reading == BemDerivative::kImplicit ? "implicit" : "neglect", g.kp_aa, g.kd_aa, g.kp_au, g.kd_au,
+                    g.kp2, g.kd2);
+      print(what, L);
+      EXPECT_LT(root_mismatch(derived, L.poles), 1e-4 * (1.0 + derived.cwiseAbs().maxCoeff())) << what;
+      EXPECT_EQ(L.stable_continuous(), derived.real().maxCoeff() < 0) << what;
+    }
+  }
+}
+
+// The paper's gains under the implicit reading: stable iff a < a*, the Routh bound of the
+// derived quartic (found here by bisection), over top links a = 0.005..0.1 s^2 and links 1, 2
+// at 0.5x..1.5x; the linearized step() agrees at every point.
+TEST(Poles, LegPaperGainsImplicitStableBelowTheRouthBound) {
+  const LegGains& g = kPaperLeg;
+  auto stable_at = [&](double a) {
+    return routh_stable(leg_quartic(a, g.kp_au, g.kd_au, g.kp2, g.kd2, BemDerivative::kImplicit));
+  };
+  ASSERT_TRUE(stable_at(1e-9));
+  ASSERT_FALSE(stable_at(1.0));
+  double lo = 1e-9, hi = 1.0;
+  for (int k = 0; k < 60; ++k) (stable_at(0.5 * (lo + hi)) ? lo : hi) = 0.5 * (lo + hi);
+  std::printf("paper gains, implicit: Routh-stable for a < a* = %.5f s^2 (uniform top rod L3 < %.3f m)\n", lo,
+              1.5 * 9.81 * lo);
+  for (double a_target : {0.005, 0.01, 0.02, 0.04, 0.06, 0.07, 0.08, 0.1}) {
+    for (double lower : {0.5, 1.0, 1.5}) {
+      auto m = leg_variant(1.5 * 9.81 * a_target, lower);
+      const double a = leg_a(*m);
+      const LinearizedLoop L = leg_loop(*m, *m, g, BemDerivative::kImplicit);
+      const bool derived_stable = stable_at(a);
+      const std::complex<double> zs = worst_sampled_pole(L, 200);
+      std::printf("  a = %.4f, links 1-2 x%.1f: max Re(s) = %+.3f, sampled rho = %.4f (ln z / T = %.2f%+.2fj; derived: %s)\n",
+                  a, lower, L.max_real_pole, L.spectral_radius, zs.real(), std::abs(zs.imag()),
+                  derived_stable ? "stable" : "unstable");
+      EXPECT_EQ(L.stable_continuous(), derived_stable) << "a = " << a << ", links x" << lower;
+      EXPECT_LT(root_mismatch(leg_derived_roots(a, g, BemDerivative::kImplicit), L.poles), 1e-3) << a;
+      // neglect: unstable at every a (configs/README.md)
+      const Eigen::VectorXd cn = leg_quartic(a, g.kp_au, g.kd_au, g.kp2, g.kd2, BemDerivative::kNeglect);
+      EXPECT_FALSE(routh_stable(cn)) << a;
+    }
+  }
+}
+
+// The shipped leg, paper's gains, implicit reading, sampled at 200 Hz (ZOH, 50 Hz velocity
+// filter): stable on the design model at Sigma = 0, unstable on the true-parameter plant (model
+// error) and at the schedule's corners Sigma = 1 (kp2 = 45, kd2 = 15.5: q0 < 0; kd1 = 13 > kd2).
+TEST(Poles, LegPaperGainsImplicitOnTheShippedLeg) {
+  auto m = physical("leg");
+  auto truth = leg_true_parameters();
+  for (double sa : {0.0, 1.0}) {
+    for (double su : {0.0, 1.0}) {  // the paper's schedule 15 + 20 S, 3 + 10 S, 25 + 20 S, 5.5 + 10 S
+      const LegGains g{15 + 20 * sa, 3 + 10 * sa, 15 + 20 * sa, 3 + 10 * sa, 25 + 20 * su, 5.5 + 10 * su};
+      const LinearizedLoop L = leg_loop(*m, *m, g, BemDerivative::kImplicit);
+      const LinearizedLoop Lt = leg_loop(*m, *truth, g, BemDerivative::kImplicit);
+      char what[96];
+      std::snprintf(what, sizeof what, "leg PEIC paper gains, implicit, Sigma_a = %g, Sigma_u = %g", sa, su);
+      print(what, L);
+      print("  ... on the true-parameter plant", Lt);
+      if (sa == 0.0 && su == 0.0) {
+        EXPECT_TRUE(L.stable_continuous() && L.stable_discrete()) << what;
+        EXPECT_FALSE(Lt.stable_continuous()) << what;
+      } else {
+        EXPECT_FALSE(L.stable_continuous()) << what;
+      }
+    }
+  }
+}
 }  // namespace
 }  // namespace peic::control

@@ -87,5 +87,21 @@ TEST(Config, BemDerivativeAndFilter) {
   expect_error(variant("derivative: neglect}", "derivative: neglect, filter_hz: -1}"), "controller.bem.filter_hz");
 }
 
+TEST(Config, BemDerivativeImplicit) {
+  const ExperimentConfig c = load_experiment_config(variant("derivative: neglect}", "derivative: implicit}"));
+  EXPECT_EQ(c.controller.bem_derivative, control::BemDerivative::kImplicit);
+  EXPECT_EQ(c.controller.controller_config().bem_derivative, control::BemDerivative::kImplicit);
+  const std::string bad = variant("derivative: neglect}", "derivative: implicitly}");
+  try {
+    load_experiment_config(bad);
+    FAIL() << "no error for derivative: implicitly";
+  } catch (const FileError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(bad), std::string::npos) << what;
+    EXPECT_NE(what.find("controller.bem.derivative"), std::string::npos) << what;
+    EXPECT_NE(what.find("neglect, filtered, reference or implicit"), std::string::npos) << what;
+  }
+}
+
 }  // namespace
 }  // namespace peic

@@ -105,6 +105,25 @@ TEST(Trajectory, DerivativesMatchFiniteDifferences) {
   }
 }
 
+// The third and fourth derivatives (kImplicit) against differences of eval(), in and after the ramp.
+TEST(Trajectory, HigherDerivativesMatchFiniteDifferences) {
+  Trajectory tr = leg_config().reference;
+  tr.set_ramp(1.0);
+  VecNd q, qd, qdd, q3, q4, q3p, q4p, q3m, q4m, qp, qdp, qddp, qm, qdm, qddm;
+  const double h = 1e-4;
+  for (double t : {0.2, 0.5, 0.81, 1.7}) {
+    tr.eval_higher(t, q3, q4);
+    tr.eval(t + h, qp, qdp, qddp);
+    tr.eval(t - h, qm, qdm, qddm);
+    tr.eval_higher(t + h, q3p, q4p);
+    tr.eval_higher(t - h, q3m, q4m);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(q3[i], (qddp[i] - qddm[i]) / (2 * h), 1e-5 * (1 + std::abs(q3[i]))) << t;
+      EXPECT_NEAR(q4[i], (q3p[i] - q3m[i]) / (2 * h), 1e-5 * (1 + std::abs(q4[i]))) << t;
+    }
+  }
+}
+
 TEST(Gains, AffineInVarianceAndClamped) {
   const ScheduledGain k{1000, 500, 1000, 1200};
   EXPECT_DOUBLE_EQ(k(0.0), 1000);
@@ -129,6 +148,54 @@ TEST(Bem, ClosedFormEquilibriumOfFurutaN1) {
     ASSERT_TRUE(st.ok) << vv;
     EXPECT_NEAR(qe[0], std::atan(-0.02 * vv), 1e-10) << vv;
     EXPECT_LT(st.residual_norm, 1e-10);
+  }
+}
+
+// derivative: implicit -- qdot_u^e = -Gamma_u^-1 Gamma_p p' (controller.hpp) is the time derivative of
+// the BEM along a motion on which qdd_a = v^ext holds: here the exact solution of the external error
+// dynamics e'' = -kp1 e - kd1 e' (constant gains: no residual), in and after the reference ramp.
+TEST(Bem, ImplicitDerivativeIsTheDerivativeOfTheBemAlongTheExternalLoop) {
+  LegNominal model(1.0);  // top gravity 1 N m: |theta3^e| < 0.3 rad along this reference
+  RobotModel rm(model);
+  ControllerConfig cfg = leg_config();
+  cfg.reference.set_ramp(1.0);
+  cfg.bem_derivative = BemDerivative::kImplicit;
+  cfg.bem.time_budget_s = 0;  // deterministic
+  PeicController c(rm, cfg);
+  const double kp = 15, kd = 3, sig = 0.5 * kd, w = std::sqrt(kp - sig * sig);
+  const double e0[2] = {0.1, 0.05}, ed0[2] = {-0.2, 0.3};
+  auto state = [&](double t, VecNd& q, VecNd& qd) {  // q_a = q_a^d + e, q_u arbitrary (Gamma ignores it)
+    VecNd r, rd, rdd;
+    cfg.reference.eval(t, r, rd, rdd);
+    q.resize(3);
+    qd.resize(3);
+    for (int i = 0; i < 2; ++i) {
+      const double A = e0[i], B = (ed0[i] + sig * e0[i]) / w, ex = std::exp(-sig * t);
+      const double cs = std::cos(w * t), sn = std::sin(w * t);
+      q[i] = r[i] + ex * (A * cs + B * sn);
+      qd[i] = rd[i] + ex * ((B * w - sig * A) * cs - (A * w + sig * B) * sn);
+    }
+    q[2] = 0.02;
+    qd[2] = -0.1;
+  };
+  const double h = 1e-4;
+  for (double t : {0.4, 0.75, 1.7}) {
+    VecNd q, qd;
+    Command out;
+    double qe[3];
+    for (int k = -1; k <= 1; ++k) {
+      state(t + k * h, q, qd);
+      c.reset();
+      c.step(reading(q, qd, t + k * h), t + k * h, out);
+      ASSERT_TRUE(c.data().bem.ok);
+      qe[k + 1] = c.data().qe_solve[0];
+    }
+    state(t, q, qd);
+    c.reset();
+    c.step(reading(q, qd, t), t, out);
+    EXPECT_NEAR(c.data().qe_dot[0], (qe[2] - qe[0]) / (2 * h), 1e-5 * (1 + std::abs(c.data().qe_dot[0]))) << t;
+    EXPECT_GT(std::abs(c.data().qe_dot[0]), 1e-3) << t;
+    EXPECT_EQ(c.data().implicit_failures, 0);
   }
 }
 
@@ -339,6 +406,9 @@ TEST(Controller, StepDoesNotAllocate) {
   ControllerConfig leg_ref = leg_config();  // the leg GP configs' BEM derivatives
   leg_ref.bem_derivative = BemDerivative::kReference;
   PeicController p2(lrm, leg_ref);
+  ControllerConfig leg_imp = leg_config();  // Jets through the model and the residual
+  leg_imp.bem_derivative = BemDerivative::kImplicit;
+  PeicController p3(lrm, leg_imp);
   VecNd q2(2), qd2(2), q3(3), qd3(3);
   q2 << 0.1, 0.02;
   qd2 << 0.3, -0.1;
@@ -355,6 +425,7 @@ TEST(Controller, StepDoesNotAllocate) {
     p1.step(s2, 0.1 + 0.0025 * k, out);
     e2.step(s3, 0.1 + 0.005 * k, out);
     p2.step(s3, 0.1 + 0.005 * k, out);
+    p3.step(s3, 0.1 + 0.005 * k, out);
   }
   Eigen::internal::set_is_malloc_allowed(true);
   const std::uint64_t allocs = alloc_counter::thread_count() - allocs_before;
@@ -379,6 +450,7 @@ TEST(Controller, StepDoesNotAllocate) {
     e1.step(s2, 0.2 + 0.0025 * k, out);
     e2.step(s3, 0.2 + 0.005 * k, out);
     p2.step(s3, 0.2 + 0.005 * k, out);
+    p3.step(s3, 0.2 + 0.005 * k, out);
   }
   Eigen::internal::set_is_malloc_allowed(true);
   if (alloc_counter::available()) {
@@ -386,6 +458,8 @@ TEST(Controller, StepDoesNotAllocate) {
   }
   EXPECT_FALSE(g_eigen_assert_failed);
   EXPECT_EQ(e2.data().steps, 10);
+  EXPECT_EQ(p3.data().implicit_failures, 0);
+  EXPECT_NE(p3.data().qe_ddot[0], 0.0);
   EXPECT_TRUE(out.u.allFinite());
 }
 

@@ -62,8 +62,8 @@ struct LinearizedLoop {
   bool stable_continuous() const { return max_real_pole < 0; }
   bool stable_discrete() const { return spectral_radius < 1; }
 };
-/// `controller` must have a zero reference and BEM derivatives neglected
-/// (then step() is a static map of the reading). velocity_cutoff_hz <= 0:
+/// `controller` must have a zero reference and a static law: BEM derivatives
+/// neglect, reference or implicit, not filtered (then step() is a static map of the reading). velocity_cutoff_hz <= 0:
 /// the sampled loop uses exact velocities. Throws std::invalid_argument.
 LinearizedLoop linearize_closed_loop(const DynamicsModel& plant, BalanceController& controller, const VecNd& q_eq,
                                      double rate_hz, double velocity_cutoff_hz);

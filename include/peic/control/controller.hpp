@@ -34,7 +34,23 @@
 // Design decisions (see docs in configs/README.md):
 //  * the BEM derivatives in eq. (21) are neglected by default (qdot_u^e =
 //    qddot_u^e = 0) or, optionally, qdot_u^e is a first-order filtered
-//    difference of the BEM; the pole analysis (analysis.hpp) decides;
+//    difference of the BEM, both come from the BEM along the reference, or both
+//    from the implicit-function derivative of Gamma = 0 (kImplicit, below); the
+//    pole analysis (analysis.hpp, configs/README.md) decides;
+//  * kImplicit: qhat_u^e(t) is defined by Gamma(qhat_u^e; p) = 0, eq. (20), with
+//    p = (q_a, qd_a, v^ext) the measured state and eq. (19). Along the motion the
+//    external loop assumes, qdd_a = v^ext (eq. (3)), the derivatives of p are
+//      p' = (qd_a, v, v'),  p'' = (v, v', v''),
+//      v'  = qddd_a^d - k_p1 e_a' - k_d1 e_a'',   e_a''  = v - qdd_a^d,
+//      v'' = q''''_a^d - k_p1 e_a'' - k_d1 e_a''', e_a''' = v' - qddd_a^d
+//    (the gains held at this step's values), and
+//      qdot_u^e  = -Gamma_u^-1 Gamma_p p',   qddot_u^e = -Gamma_u^-1 Gamma_p p'',
+//    with Gamma_u = dGamma/dq_u, Gamma_p p', Gamma_p p'' exact (forward-mode Jets
+//    through the model and the GP mean). Kept: every term linear in p' and p'';
+//    neglected: the curvature terms of d^2 Gamma / dt^2 that are quadratic in
+//    (qdot_u^e, p') (second derivatives of Gamma; zero in the linearization about
+//    rest, so they do not move the poles). A static function of (state, t):
+//    linearize_closed_loop covers it;
 //  * D_ua^+ of eq. (5) is the Moore-Penrose inverse D_ua^T (D_ua D_ua^T)^-1
 //    (the paper's (D^T D)^-1 D^T is singular for n > m; both equal
 //    V Lambda^+ U^T of eq. (7) for full-rank D_ua).
@@ -60,10 +76,11 @@ namespace peic::control {
 
 enum class ControlLaw { kEic, kPeic };
 /// The BEM derivatives qdot_u^e, qddot_u^e of eq. (21): neglected; qdot_u^e from a
-/// filtered difference of the estimate; or both from the BEM along the reference
+/// filtered difference of the estimate; both from the BEM along the reference
 /// (eq. (20) at q_a = q_a^d, qd_a = qd_a^d, v^ext = qdd_a^d: state-independent
-/// feedforward, so the closed loop keeps the poles of kNeglect).
-enum class BemDerivative { kNeglect, kFiltered, kReference };
+/// feedforward, so the closed loop keeps the poles of kNeglect); or both from the
+/// implicit-function derivative of Gamma = 0 along the measured state (file comment).
+enum class BemDerivative { kNeglect, kFiltered, kReference, kImplicit };
 /// How the unactuated rows are solved for qdd* when H^gp depends on qdd (see above).
 enum class GpSolve { kNewton, kFixedPoint };
 
@@ -123,7 +140,9 @@ struct ControllerData {
   VecNd v_ext;                      ///< eq. (19)
   VecNd qe, qe_prev, qe_dot;        ///< BEM estimate eq. (20) as eq. (21) uses it, its previous value, its derivative
   VecNd qe_solve;                   ///< the solver's last solution of eq. (20) (warm start; qe = qe_solve unless filtered)
-  VecNd qe_ddot;                    ///< qddot_u^e used in eq. (21) (kReference; else 0)
+  VecNd qe_ddot;                    ///< qddot_u^e used in eq. (21) (kReference, kImplicit; else 0)
+  VecNd qddda_ref, qdddda_ref;      ///< kImplicit: third and fourth derivatives of q_a^d
+  long implicit_failures = 0;       ///< kImplicit: steps with a singular or non-finite Gamma_u (derivatives 0)
   VecNd qe_ref[3];                  ///< kReference: the BEM along the reference at t - h, t, t + h
   VecNd ref_q, ref_qd, ref_qa, ref_qda, ref_qdda;  ///< kReference scratch
   double ref_t = 0.0;               ///< kReference: t of qe_ref[1]

@@ -36,6 +36,16 @@ struct SumOfSines {
       xdd -= s.amplitude * s.omega * s.omega * sn;
     }
   }
+  /// Third and fourth derivatives (the implicit BEM derivative, controller.hpp).
+  void eval_higher(double t, double& x3, double& x4) const noexcept {
+    x3 = 0.0;
+    x4 = 0.0;
+    for (const SineTerm& s : terms) {
+      const double arg = s.omega * t + s.phase, w2 = s.omega * s.omega;
+      x3 -= s.amplitude * w2 * s.omega * std::cos(arg);
+      x4 += s.amplitude * w2 * w2 * std::sin(arg);
+    }
+  }
 };
 
 /// Reference for the n actuated coordinates.
@@ -67,6 +77,33 @@ class Trajectory {
         q[i] = s * f;
         qd[i] = sd * f + s * fd;
         qdd[i] = sdd * f + 2.0 * sd * fd + s * fdd;
+      }
+    }
+  }
+
+  /// The third and fourth derivatives of q^d at t (with the ramp: Leibniz on s f).
+  void eval_higher(double t, VecNd& q3, VecNd& q4) const noexcept {
+    const int n = size();
+    q3.resize(n);
+    q4.resize(n);
+    for (int i = 0; i < n; ++i) coords_[i].eval_higher(t, q3[i], q4[i]);
+    if (ramp_s_ > 0.0 && t < ramp_s_) {
+      double s[5] = {0.0, 0.0, 0.0, 0.0, 0.0};  // s and its first four derivatives
+      if (t > 0.0) {
+        const double r = t / ramp_s_, T = ramp_s_;
+        s[0] = r * r * r * (10.0 + r * (-15.0 + 6.0 * r));
+        s[1] = 30.0 * r * r * (1.0 - r) * (1.0 - r) / T;
+        s[2] = 60.0 * r * (1.0 - r) * (1.0 - 2.0 * r) / (T * T);
+        s[3] = 60.0 * (1.0 - 6.0 * r + 6.0 * r * r) / (T * T * T);
+        s[4] = 360.0 * (2.0 * r - 1.0) / (T * T * T * T);
+      }
+      for (int i = 0; i < n; ++i) {
+        double f[5];
+        coords_[i].eval(t, f[0], f[1], f[2]);
+        f[3] = q3[i];
+        f[4] = q4[i];
+        q3[i] = s[3] * f[0] + 3.0 * s[2] * f[1] + 3.0 * s[1] * f[2] + s[0] * f[3];
+        q4[i] = s[4] * f[0] + 4.0 * s[3] * f[1] + 6.0 * s[2] * f[2] + 4.0 * s[1] * f[3] + s[0] * f[4];
       }
     }
   }
