@@ -8,8 +8,9 @@ controller:
   model: physical
   balance_coords: [1]
   bem: {max_iterations: 20, time_budget_s: 1.0e-3, limit: 1.0, derivative: neglect}
-  # Not the paper's (15, 3, 25, 5.5): unstable on this leg, also with the
-  # internal loop 2x or 4x faster (test Poles.Leg*). Chosen by pole placement of
+  # Not the paper's (15, 3, 25, 5.5): unstable on this leg with derivative: neglect,
+  # also with the internal loop 2x or 4x faster, and with derivative: implicit on
+  # the true-parameter plant (test Poles.Leg*, configs/README.md). Chosen by pole placement of
   # the q_au/q_u zero dynamics near s = -10 (configs/README.md); the q_au gains
   # are NOT variance-scheduled (larger ones destabilize the zero dynamics),
   # q_aa and the internal loop use the paper's k1 terms.
