@@ -84,6 +84,7 @@ int run(const Options& o) {
   for (int i = 0; i < chain.dof(); ++i) {
     const peic::RigidBody& b = chain.body(i);
     bodies.push_back({{"joint", b.joint_name},
+                      {"type", b.type == peic::JointType::kPrismatic ? "prismatic" : "revolute"},
                       {"link", b.link_name},
                       {"axis", json_vector(b.axis)},
                       {"origin", json_vector(b.placement_translation)},

@@ -102,6 +102,7 @@ class ChainBuilder {
       check_joint_type(*next);
       RigidBody body;
       body.joint_name = next->name;
+      body.type = next->type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
       body.link_name = next->child_link_name;
       check_finite_pose(next->parent_to_joint_origin_transform, "joint '" + next->name + "' <origin>");
       const Transform place = placement_prefix.then(to_transform(next->parent_to_joint_origin_transform));
@@ -117,7 +118,7 @@ class ChainBuilder {
         if (!std::isfinite(body.damping) || !std::isfinite(body.friction))
           fail("joint '" + next->name + "' has a non-finite <dynamics> damping or friction");
       }
-      if (next->type == urdf::Joint::REVOLUTE && next->limits) {
+      if ((next->type == urdf::Joint::REVOLUTE || next->type == urdf::Joint::PRISMATIC) && next->limits) {
         body.lower = next->limits->lower;
         body.upper = next->limits->upper;
         if (std::isnan(body.lower) || std::isnan(body.upper) || body.lower > body.upper)
@@ -141,7 +142,8 @@ class ChainBuilder {
       placement_prefix = next_prefix_;
       next = after;
     }
-    if (chain.dof() == 0) fail("no movable (revolute/continuous) joint below the root link '" + link->name + "'");
+    if (chain.dof() == 0)
+      fail("no movable (revolute/continuous/prismatic) joint below the root link '" + link->name + "'");
     return chain;
   }
 
@@ -157,9 +159,9 @@ class ChainBuilder {
   }
 
   void check_joint_type(const urdf::Joint& j) const {
-    if (j.type == urdf::Joint::REVOLUTE || j.type == urdf::Joint::CONTINUOUS) return;
+    if (j.type == urdf::Joint::REVOLUTE || j.type == urdf::Joint::CONTINUOUS || j.type == urdf::Joint::PRISMATIC) return;
     fail("joint '" + j.name + "' has type '" + joint_type_name(j.type) +
-         "': not supported (peic models revolute and continuous joints only)");
+         "': not supported (peic models revolute, continuous and prismatic joints only)");
   }
 
   MassProps link_props(const urdf::Link& link) const {

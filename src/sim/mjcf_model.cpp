@@ -117,7 +117,10 @@ std::vector<std::string> compare_with_urdf(const mjModel& m, const RigidBodyChai
       problems.push_back("joint " + std::to_string(j) + " is '" + mj_name + "' in MuJoCo but '" +
                          chain.body(j).joint_name + "' in the URDF");
     }
-    if (m.jnt_type[j] != mjJNT_HINGE) problems.push_back("joint '" + mj_name + "' is not a hinge");
+    const bool prismatic = chain.body(j).type == JointType::kPrismatic;
+    if (m.jnt_type[j] != (prismatic ? mjJNT_SLIDE : mjJNT_HINGE))
+      problems.push_back("joint '" + mj_name + "' is not a " + (prismatic ? "slide (the URDF joint is prismatic)"
+                                                                          : "hinge (the URDF joint is revolute)"));
     if (j > 0 && m.body_parentid[m.jnt_bodyid[j]] != m.jnt_bodyid[j - 1]) {
       problems.push_back("joint '" + mj_name + "' is not on the body below the previous joint's body");
     }

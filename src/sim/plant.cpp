@@ -16,7 +16,8 @@ MujocoPlant::MujocoPlant(const std::string& mjcf_path, const std::vector<std::st
                                    " degrees of freedom, expected " + std::to_string(joints.size()));
   for (std::size_t k = 0; k < joints.size(); ++k) {
     const int j = joint_index(*model_, joints[k]);
-    if (model_->jnt_type[j] != mjJNT_HINGE) throw FileError(mjcf_path, "joint '" + joints[k] + "' is not a hinge");
+    if (model_->jnt_type[j] != mjJNT_HINGE && model_->jnt_type[j] != mjJNT_SLIDE)
+      throw FileError(mjcf_path, "joint '" + joints[k] + "' is neither a hinge nor a slide");
     joint_id_.push_back(j);
     qpos_adr_.push_back(model_->jnt_qposadr[j]);
     dof_adr_.push_back(model_->jnt_dofadr[j]);

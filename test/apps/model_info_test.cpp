@@ -63,6 +63,18 @@ TEST(ModelInfo, LegWithExplicitJoints) {
   EXPECT_EQ(j.at("model").at("unactuated"), nlohmann::json::array({"top"})) << r.out;
 }
 
+TEST(ModelInfo, CartPoleWithAPrismaticJoint) {
+  const std::string dir = std::string(PEIC_SOURCE_DIR) + "/test/data/robots/cartpole/";
+  const Result r = run("--urdf " + dir + "cartpole.urdf --mjcf " + dir + "cartpole.xml --q 0.1,0.2 --qd 0.5,1");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("chain").at(0).at("type"), "prismatic") << r.out;
+  EXPECT_EQ(j.at("chain").at(1).at("type"), "revolute") << r.out;
+  EXPECT_EQ(j.at("mjcf").at("matches_urdf"), true) << r.out;
+  // D11 = cart + pole mass, independent of where the cart is
+  EXPECT_NEAR(j.at("D").at(0).at(0).get<double>(), 0.95, 1e-12) << r.out;
+}
+
 TEST(ModelInfo, UsageErrorsExitWithTwoAndOneLine) {
   for (const std::string& args : {std::string(""), std::string("--bogus 1"), std::string("--urdf"),
                                  "--urdf " + kModels + "leg/leg.urdf --q 1,x",

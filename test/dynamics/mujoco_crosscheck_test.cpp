@@ -47,12 +47,7 @@ void expect_rigid_body_matches_mujoco(const std::string& urdf, int samples) {
   std::mt19937 rng(7);
   double max_err_D = 0.0, max_err_H = 0.0;
   for (int k = 0; k < samples; ++k) {
-    VecNd q, qd;
-    test::random_state(chain, rng, q, qd);
-    MatNd D;
-    VecNd H;
-    chain.massT(q, D);
-    chain.biasT(q, qd, H);
+    const auto [q, qd, D, H] = test::sample_dynamics(chain, rng);
     const MujocoState s = evaluate(*m, *d, q, qd);
     max_err_D = std::max(max_err_D, (D - s.M).cwiseAbs().maxCoeff());
     max_err_H = std::max(max_err_H, (H - s.bias).cwiseAbs().maxCoeff());
@@ -66,6 +61,13 @@ void expect_rigid_body_matches_mujoco(const std::string& urdf, int samples) {
 TEST(MujocoCrossCheck, FurutaRigidBodyMatchesMujoco) { expect_rigid_body_matches_mujoco(test::furuta_urdf(), 200); }
 
 TEST(MujocoCrossCheck, LegRigidBodyMatchesMujoco) { expect_rigid_body_matches_mujoco(test::leg_urdf(), 200); }
+
+// Prismatic joints: MuJoCo imports a URDF prismatic joint as a slide joint.
+TEST(MujocoCrossCheck, CartPoleRigidBodyMatchesMujoco) { expect_rigid_body_matches_mujoco(test::cartpole_urdf(), 200); }
+
+TEST(MujocoCrossCheck, MixedRevolutePrismaticChainMatchesMujoco) {
+  expect_rigid_body_matches_mujoco(test::mixed_chain_urdf(), 200);
+}
 
 TEST(MujocoCrossCheck, MujocoImportsTheUrdfDamping) {
   // MuJoCo's importer reads <dynamics damping>: the same numbers the physical model uses.

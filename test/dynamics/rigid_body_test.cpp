@@ -72,6 +72,30 @@ void expect_symmetric_positive_definite(const Model& model, const RigidBodyChain
   }
 }
 
+// Closed-form cart-pole: cart x = q1 [m] along +x, pole angle q2 about +y from upright, pole COM at
+// distance l from the pivot: D = [[mc + mp, mp l c2], [mp l c2, Iyy + mp l^2]],
+// H = (-mp l s2 q2'^2, -mp g l s2).
+TEST(RigidBodyChain, CartPoleMatchesClosedForm) {
+  const RigidBodyChain chain = load_urdf_chain(test::cartpole_urdf());
+  ASSERT_EQ(chain.dof(), 2);
+  EXPECT_EQ(chain.body(0).type, JointType::kPrismatic);
+  EXPECT_EQ(chain.body(1).type, JointType::kRevolute);
+  EXPECT_DOUBLE_EQ(chain.body(0).lower, -0.8);  // prismatic <limit> in metres
+  EXPECT_DOUBLE_EQ(chain.body(0).upper, 0.8);
+  EXPECT_DOUBLE_EQ(chain.body(0).damping, 0.5);
+  const double mc = 0.8, mp = 0.15, l = 0.25, Iyy = 0.003125, g = 9.81;
+  std::mt19937 rng(5);
+  for (int k = 0; k < 50; ++k) {
+    const auto [q, qd, D, H] = test::sample_dynamics(chain, rng);
+    const double c2 = std::cos(q(1)), s2 = std::sin(q(1));
+    EXPECT_NEAR(D(0, 0), mc + mp, 1e-12);
+    EXPECT_NEAR(D(0, 1), mp * l * c2, 1e-12);
+    EXPECT_NEAR(D(1, 1), Iyy + mp * l * l, 1e-12);
+    EXPECT_NEAR(H(0), -mp * l * s2 * qd(1) * qd(1), 1e-12);
+    EXPECT_NEAR(H(1), -mp * g * l * s2, 1e-12);
+  }
+}
+
 TEST(RigidBodyChain, PhysicalModelsAreSymmetricPositiveDefiniteOverTheJointRange) {
   const auto furuta = make_physical_model(test::furuta_urdf(), {"arm"}, {"pendulum"}, {furuta_catalog_drive()});
   const auto leg = make_physical_model(test::leg_urdf(), {"yaw", "hip"}, {"top"});
@@ -151,7 +175,10 @@ TEST(RigidBodyChain, JetsMatchDoublesAndFiniteDifferences) {
   const NominalFurutaN1 n1;
   const NominalFurutaN2 n2;
   const NominalLeg nl;
-  for (const DynamicsModel* m : std::initializer_list<const DynamicsModel*>{furuta.get(), leg.get(), &n1, &n2, &nl}) {
+  const auto cartpole = make_physical_model(test::cartpole_urdf(), {"cart"}, {"pole"});
+  const auto mixed = make_physical_model(test::mixed_chain_urdf(), {"j1", "j2", "j3"}, {"j4"});
+  for (const DynamicsModel* m : std::initializer_list<const DynamicsModel*>{furuta.get(), leg.get(), &n1, &n2, &nl,
+                                                                            cartpole.get(), mixed.get()}) {
     expect_jet_matches<Jet1>(*m, 1);
     expect_jet_matches<Jet2>(*m, 2);
   }

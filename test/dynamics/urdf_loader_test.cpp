@@ -88,9 +88,9 @@ TEST_F(BadUrdf, MalformedUrdfStructureCarriesUrdfdomsMessage) {
   expect_error(furuta_with("<child link=\"pendulum_link\"/>", "<child link=\"ghost\"/>"), "ghost");
 }
 
-TEST_F(BadUrdf, PrismaticJointIsNotSupported) {
-  expect_error(furuta_with("<joint name=\"pendulum\" type=\"revolute\">", "<joint name=\"pendulum\" type=\"prismatic\">"),
-               "joint 'pendulum' has type 'prismatic': not supported");
+TEST_F(BadUrdf, FloatingJointIsNotSupported) {
+  expect_error(furuta_with("<joint name=\"pendulum\" type=\"revolute\">", "<joint name=\"pendulum\" type=\"floating\">"),
+               "joint 'pendulum' has type 'floating': not supported (peic models revolute, continuous and prismatic");
 }
 
 TEST_F(BadUrdf, ZeroMass) {

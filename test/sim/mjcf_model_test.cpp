@@ -8,6 +8,7 @@
 #include "peic/dynamics/physical_model.hpp"
 #include "peic/dynamics/urdf_loader.hpp"
 #include "peic/sim/mjcf_model.hpp"
+#include "peic/sim/plant.hpp"
 #include "temp_dir.hpp"
 
 namespace peic::sim {
@@ -148,6 +149,43 @@ TEST(MjcfModel, LegPlantActuators) {
   d->qpos[2] = M_PI / 2 - 1.2;  // top link horizontal
   mj_forward(m.get(), d.get());
   EXPECT_LT(std::abs(d->qfrc_bias[1]) * 1.8, m->actuator_ctrlrange[3]);
+}
+
+// A robot with a prismatic joint (test/data/robots/cartpole): the slide joint matches the URDF's
+// prismatic one, a hinge in its place is refused, and the plant pushes the cart along its rail.
+TEST(MjcfModel, CartPoleSlideJointMatchesTheUrdfAndMoves) {
+  const std::string dir = std::string(PEIC_SOURCE_DIR) + "/test/data/robots/cartpole/";
+  const RigidBodyChain chain = load_urdf_chain(dir + "cartpole.urdf");
+  MjModelPtr m = load_mjcf(dir + "cartpole.xml");
+  const std::vector<std::string> problems = compare_with_urdf(*m, chain, 0.15);
+  EXPECT_TRUE(problems.empty()) << problems.front();
+  const std::vector<std::string> tight = compare_with_urdf(*m, chain, 0.05);  // the documented +10 % masses
+  ASSERT_FALSE(tight.empty());
+  EXPECT_NE(tight.front().find("moved mass 0.88 kg"), std::string::npos) << tight.front();
+
+  MujocoPlant plant(dir + "cartpole.xml", {"cart", "pole"}, 1);
+  EXPECT_DOUBLE_EQ(plant.input_limit(0), 15.0);
+  double lo = 0, hi = 0;
+  ASSERT_TRUE(plant.joint_range(0, lo, hi));
+  EXPECT_DOUBLE_EQ(hi, 0.8);
+  // 5 N on the cart for 0.1 s from rest at upright: x = F t^2 / (2 M) less friction, damping and the
+  // pole's reaction; the pole (pivot pushed forward) tips backward
+  plant.reset(Eigen::Vector2d::Zero());
+  plant.set_input(Eigen::VectorXd::Constant(1, 5.0));
+  plant.step(100);
+  const double free_push = 0.5 * 5.0 * 0.1 * 0.1 / (0.88 + 0.165);
+  EXPECT_GT(plant.q()[0], 0.5 * free_push);
+  EXPECT_LT(plant.q()[0], 1.2 * free_push);
+  EXPECT_LT(plant.q()[1], 0.0);
+}
+
+TEST_F(TempDir, AHingeWhereTheUrdfHasAPrismaticJointIsRefused) {
+  const std::string dir = std::string(PEIC_SOURCE_DIR) + "/test/data/robots/cartpole/";
+  const RigidBodyChain chain = load_urdf_chain(dir + "cartpole.urdf");
+  const std::string path = broken_copy(dir + "cartpole.xml", "type=\"slide\"", "type=\"hinge\"");
+  MjModelPtr m = load_mjcf(path);
+  expect_file_error([&] { check_matches_urdf(*m, chain, 0.15, path); }, path,
+                    "joint 'cart' is not a slide (the URDF joint is prismatic)");
 }
 
 TEST_F(TempDir, LoadErrorsCarryMujocosMessage) {

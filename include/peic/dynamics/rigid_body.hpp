@@ -1,11 +1,12 @@
-// Rigid-body dynamics of a serial chain of revolute joints, templated on the
+// Rigid-body dynamics of a serial chain of revolute and prismatic joints, templated on the
 // scalar (double or ceres::Jet): the inertia matrix D(q) by the composite
 // rigid-body algorithm and H(q, qd) = C(q, qd) qd + G(q) of eq. (1) by the
 // recursive Newton-Euler algorithm with qdd = 0.
 //
 // Conventions follow URDF: body i's frame is its joint frame, placed in the
 // parent body's frame by a fixed rotation and translation (<origin rpy xyz>),
-// then rotated by q_i about the unit axis (<axis>) given in that frame.
+// then rotated by q_i about (revolute) or translated by q_i along (prismatic)
+// the unit axis (<axis>) given in that frame.
 // Everything is computed in world coordinates with spatial vectors taken at
 // the world origin (Featherstone, "Rigid Body Dynamics Algorithms", ch. 2, 6).
 //
@@ -26,9 +27,13 @@
 
 namespace peic {
 
-/// One revolute joint and the rigid body it moves (fixed children merged in).
+/// How a joint moves its body: a rotation by q about the axis [rad], a translation by q along it [m].
+enum class JointType { kRevolute, kPrismatic };
+
+/// One joint and the rigid body it moves (fixed children merged in).
 struct RigidBody {
   std::string joint_name;
+  JointType type = JointType::kRevolute;
   std::string link_name;
   /// Joint frame in the parent body's frame at q = 0: x_parent = R x_joint + p.
   Eigen::Matrix3d placement_rotation = Eigen::Matrix3d::Identity();
@@ -40,8 +45,8 @@ struct RigidBody {
   Eigen::Vector3d com = Eigen::Vector3d::Zero();
   /// Inertia tensor about the centre of mass, body-frame axes.
   Eigen::Matrix3d inertia_com = Eigen::Matrix3d::Zero();
-  /// Joint viscous damping [N m s/rad] and Coulomb friction [N m] (URDF <dynamics>);
-  /// not part of H here: the physical model adds the damping.
+  /// Joint viscous damping [N m s/rad; prismatic N s/m] and Coulomb friction [N m; prismatic N]
+  /// (URDF <dynamics>); not part of H here: the physical model adds the damping.
   double damping = 0.0;
   double friction = 0.0;
   double lower = -std::numeric_limits<double>::infinity();
@@ -104,14 +109,18 @@ class RigidBodyChain {
     for (int i = 0; i < dof(); ++i) {
       const RigidBody& b = body(i);
       const Vec3 a = b.axis.template cast<T>();
-      Mat3 K;  // [a]x
-      K << T(0), -a(2), a(1), a(2), T(0), -a(0), -a(1), a(0), T(0);
-      const T s = sin(q(i));
-      const T c = cos(q(i));
-      const Mat3 rot = Mat3::Identity() + s * K + (T(1) - c) * (K * K);  // Rodrigues
       const Mat3 R_fixed = R_parent * b.placement_rotation.template cast<T>();
       out.origin[i] = p_parent + R_parent * b.placement_translation.template cast<T>();
-      out.rotation[i] = R_fixed * rot;
+      if (b.type == JointType::kPrismatic) {
+        out.origin[i] += R_fixed * (a * q(i));
+        out.rotation[i] = R_fixed;
+      } else {
+        Mat3 K;  // [a]x
+        K << T(0), -a(2), a(1), a(2), T(0), -a(0), -a(1), a(0), T(0);
+        const T s = sin(q(i));
+        const T c = cos(q(i));
+        out.rotation[i] = R_fixed * (Mat3::Identity() + s * K + (T(1) - c) * (K * K));  // Rodrigues
+      }
       R_parent = out.rotation[i];
       p_parent = out.origin[i];
     }
@@ -200,6 +209,7 @@ class RigidBodyChain {
   template <class T>
   Motion<T> joint_motion(const ChainPoses<T>& X, int i) const {
     const Eigen::Matrix<T, 3, 1> z = X.rotation[i] * body(i).axis.template cast<T>();
+    if (body(i).type == JointType::kPrismatic) return {Eigen::Matrix<T, 3, 1>::Zero(), z};
     return {z, X.origin[i].cross(z)};
   }
 

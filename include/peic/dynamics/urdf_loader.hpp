@@ -3,7 +3,7 @@
 // The chain is the sequence of movable joints from the root link to the tip.
 // Links attached by fixed joints are merged into the moving body they hang
 // from (mass, COM and inertia combined; placements of joints below them
-// composed). Supported joint types: revolute, continuous.
+// composed). Supported joint types: revolute, continuous, prismatic.
 //
 // Errors are peic::FileError naming the file and the problem: file missing,
 // malformed XML / invalid URDF, non-serial tree, a moving link without mass or

@@ -32,7 +32,8 @@ MjDataPtr make_data(const mjModel& m);
 int joint_index(const mjModel& m, const std::string& name);
 
 /// Problems found comparing the MuJoCo model with the URDF chain (empty = they agree):
-/// the hinge joints must be the chain's joints with the same names in the same order and the same
+/// the joints must be the chain's joints with the same names, in the same order, of the same type
+/// (hinge: revolute, slide: prismatic) and with the same
 /// world axes at q = 0 (within 1e-6 rad); the masses of the bodies each joint moves, the distances
 /// between consecutive joint anchors and from each joint to its body's COM must agree within the
 /// tolerance rel_tol relative to the URDF value (with a 1e-6 absolute floor for near-zero lengths).
