@@ -1,6 +1,7 @@
 // peic_learn: the learning pipeline of one experiment config (collection with
 // sum-of-sines excitation, Savitzky-Golay qdd, H^e targets for the config's
 // nominal model, GP training), writing the .gpm the controller loads.
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "common/cli.hpp"
+#include "common/summary_json.hpp"
 #include "peic/experiment/learning.hpp"
 #include "peic/gp/model_file.hpp"
 
@@ -20,8 +22,17 @@ const char* kUsage =
     "and `excitation:` section; see configs/README.md): collects data on the MuJoCo\n"
     "plant (sum-of-sines input; closed_loop: on top of the stabilizing controller\n"
     "named by excitation.stabilizer), estimates qdd with a Savitzky-Golay filter of\n"
-    "the measured angles, forms H^e = u - Dbar qdd - Hbar, trains the GP and saves it.";
-const char* kFooter = "Exit status: 0 done, 1 error, 2 usage.";
+    "the measured angles, forms H^e = u - Dbar qdd - Hbar, trains the GP on the rows\n"
+    "it does not hold out and validates each channel on the held-out rows\n"
+    "(excitation.validation: 1 block of block_s seconds in every `every`, default 1 s\n"
+    "of every 5 s, never trained on): its RMS error relative to the channel's RMS\n"
+    "target there. A channel beyond its bound (validation.max_error; 0.5 when the\n"
+    "config gives none, the shipped GP configs give measured ones) is refit with\n"
+    "another seed and one more restart, up to validation.attempts fits (default 3);\n"
+    "still beyond it, the model is refused: exit status 1, one message naming the\n"
+    "channel, its error and the bound, nothing written to --out. The model written\n"
+    "is the one validated (trained without the held-out rows).";
+const char* kFooter = "Exit status: 0 model written, 1 error or model refused (no model file written), 2 usage.";
 
 void write_data_csv(const peic::experiment::LearningData& d, const std::string& path) {
   std::ofstream f(path);
@@ -39,13 +50,59 @@ void write_data_csv(const peic::experiment::LearningData& d, const std::string& 
   }
 }
 
+using peic::cli::Json;
+
+Json vec_json(const Eigen::VectorXd& v) {
+  Json a = Json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(std::isfinite(v[i]) ? Json(v[i]) : Json(nullptr));
+  return a;
+}
+
+/// The --report file: the validation's measurements and decision (also for a refused model).
+Json report_json(const std::string& config, const std::string& out, std::uint64_t seed,
+                 const std::vector<std::string>& channels, const peic::experiment::ValidationReport& v,
+                 const peic::experiment::LearningReport* rep) {
+  Json j;
+  j["config"] = config;
+  j["seed"] = seed;
+  j["accepted"] = v.accepted;
+  j["model"] = v.accepted ? Json(out) : Json(nullptr);
+  j["channels"] = channels;
+  Json val;
+  val["block_s"] = v.block_s;
+  val["every"] = v.every;
+  val["train_rows"] = v.train_rows;
+  val["validation_rows"] = v.validation_rows;
+  val["guard_rows"] = v.guard_rows;
+  val["bound"] = vec_json(v.bound);
+  val["target_rms"] = vec_json(v.target_rms);
+  val["error"] = vec_json(v.error);
+  Json att = Json::array();
+  for (const Eigen::VectorXd& e : v.attempt_errors) att.push_back(vec_json(e));
+  val["attempt_errors"] = att;
+  Json fits = Json::array();
+  for (Eigen::Index i = 0; i < v.attempts.size(); ++i) fits.push_back(v.attempts[i]);
+  val["fits"] = fits;
+  val["seeds"] = v.seed;
+  j["validation"] = val;
+  if (rep != nullptr) {
+    j["train_rms_error"] = vec_json(rep->fit_rms_error);
+    j["target_rms"] = vec_json(rep->target_rms);
+    j["collection_samples"] = rep->collection.steps;
+    j["training_rows"] = rep->train.X.rows();
+    j["collect_seconds"] = rep->collect_seconds;
+    j["train_seconds"] = rep->train_seconds;
+  }
+  return j;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   peic::cli::App app("peic_learn", kUsage, kFooter);
-  std::string config, out, repo_arg, plant_model, csv, data;
+  std::string config, out, repo_arg, plant_model, csv, data, report, max_error;
   double duration = -1.0;
-  long seed = 1;
+  long seed = 1, attempts = 0;
   bool quiet = false;
   app.add_option("--config", config,
                  "experiment config with controller.model gp (or nominal) and an excitation section")
@@ -59,6 +116,19 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "GP optimizer restarts / subset seed (default 1)")
       ->option_text("N")
       ->check(peic::cli::non_negative());
+  app.add_option("--max-validation-error", max_error,
+                 "bound on each channel's relative validation error: one value or one per\n"
+                 "channel, comma-separated (default: the config's excitation.validation.max_error)")
+      ->option_text("E[,E...]")
+      ->check(peic::cli::number_list());
+  app.add_option("--fit-attempts", attempts,
+                 "fits per channel before the model is refused (default: excitation.validation.attempts)")
+      ->option_text("N")
+      ->check(peic::cli::positive());
+  app.add_option("--report", report,
+                 "also write the validation (errors per channel and fit, bound, decision) as JSON,\n"
+                 "for a refused model too")
+      ->option_text("FILE.json");
   app.add_option("--repo", repo_arg, "repository / data root for the relative paths of the config")->option_text("DIR");
   app.add_option("--plant-model", plant_model,
                  "collect on this MJCF (another model of the same robot; absolute or\n"
@@ -83,21 +153,45 @@ int main(int argc, char** argv) {
     experiment::LearnOptions lo;
     lo.duration_s = duration;
     lo.seed = static_cast<std::uint64_t>(seed);
+    if (!max_error.empty()) lo.max_validation_error = cli::split_numbers(max_error);
+    lo.attempts = static_cast<int>(attempts);
     if (!plant_model.empty()) {
       if (!std::filesystem::exists(plant_model)) throw FileError(plant_model, "--plant-model: no such file");
       lo.plant_model = std::filesystem::absolute(plant_model).string();
     }
     if (!quiet) lo.log = [](const std::string& s) { std::fprintf(stderr, "peic_learn: %s\n", s.c_str()); };
-    const experiment::LearningReport rep = experiment::learn(cfg, repo, lo);
+    experiment::LearningReport rep;
+    try {
+      rep = experiment::learn(cfg, repo, lo);
+    } catch (const experiment::FitRefused& e) {
+      if (!report.empty()) {
+        std::vector<std::string> names;
+        for (int c = 0; c < cfg.run().n + cfg.run().m; ++c)
+          names.push_back(c < cfg.run().n ? "He_a" + std::to_string(c) : "He_u" + std::to_string(c - cfg.run().n));
+        cli::write_json_file(report, report_json(config, out, lo.seed, names, e.report(), nullptr));
+      }
+      std::fprintf(stderr, "peic_learn: model refused: %s No model file was written (%s).\n", e.what(), out.c_str());
+      return 1;
+    }
     const std::filesystem::path parent = std::filesystem::path(out).parent_path();
     if (!parent.empty()) std::filesystem::create_directories(parent);
     gp::save_model(rep.model, out);
     if (!csv.empty()) experiment::write_csv(rep.collection, csv);
     if (!data.empty()) write_data_csv(rep.data, data);
+    if (!report.empty())
+      cli::write_json_file(report, report_json(config, out, lo.seed, rep.model.output_names(), rep.validation_report, &rep));
+    std::string val;
+    for (int c = 0; c < rep.model.num_outputs(); ++c) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%s%s %.3f", c ? ", " : "", rep.model.output_names()[c].c_str(),
+                    rep.validation_report.error[c]);
+      val += buf;
+    }
     std::printf("%s: nominal %s, %d collection samples, N = %ld training rows, M = %d basis points/channel, "
-                "collection %.1f s, training %.1f s -> %s\n",
+                "validation error %s (relative, %d held-out rows), collection %.1f s, training %.1f s -> %s\n",
                 cfg.run().name.c_str(), cfg.controller.nominal.c_str(), rep.collection.steps, long(rep.train.X.rows()),
-                rep.model.max_basis(), rep.collect_seconds, rep.train_seconds, out.c_str());
+                rep.model.max_basis(), val.c_str(), rep.validation_report.validation_rows, rep.collect_seconds,
+                rep.train_seconds, out.c_str());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "peic_learn: error: %s\n", e.what());

@@ -62,3 +62,9 @@ excitation:
   max_iterations: 200
   normalize: true
   qdd_inputs: auto          # every channel on qdd_a (qdd_u zero weight), see configs/README.md
+  # Held-out validation (configs/README.md, "Held-out validation"): 1 s of every 5 s is
+  # never trained on; each channel's RMS error there, relative to its RMS target, must be
+  # within max_error (He_a0, He_u0), else refit (other seed, one more restart), at most
+  # `attempts` fits, then refused. Measured: fits that hold 0.08-0.18 / 0.06-0.40; a GP
+  # at its prior mean (learned nothing) 1.0 / 0.65-1.0.
+  validation: {block_s: 1.0, every: 5, max_error: [0.25, 0.5], attempts: 3}

@@ -62,3 +62,6 @@ excitation:
   max_iterations: 200
   normalize: true
   qdd_inputs: auto          # every channel on qdd_a (qdd_u zero weight), see configs/README.md
+  # Held-out validation as configs/furuta_eic_gp_n1.yaml (configs/README.md). Measured on the
+  # shipped plant, seeds 1-6: 0.12-0.14 / 0.036-0.037 (S^n2's unactuated row is close to the plant's).
+  validation: {block_s: 1.0, every: 5, max_error: [0.25, 0.5], attempts: 3}

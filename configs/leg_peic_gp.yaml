@@ -71,3 +71,8 @@ excitation:
   max_iterations: 150
   normalize: true
   qdd_inputs: auto          # every channel on qdd_a (qdd_u zero weight)
+  # Held-out validation (configs/README.md, "Held-out validation"), bounds for He_a0 (yaw),
+  # He_a1 (hip), He_u0 (top). Measured: fits that hold 0.12-0.14 / 0.02-0.17 / 0.06-0.21;
+  # fits that fell 0.23-0.89 on the yaw channel (training error 0.04-0.07: they do not
+  # generalize), 0.32-0.39 on the top channel.
+  validation: {block_s: 1.0, every: 5, max_error: [0.2, 0.25, 0.25], attempts: 3}

@@ -2,6 +2,8 @@
 // their own loaders, and the learning pipeline's excitation (configs/README.md).
 #include "peic/experiment/config.hpp"
 
+#include <cmath>
+
 #include "control/sines_reader.hpp"
 #include "core/config_reader.hpp"
 
@@ -19,7 +21,7 @@ ExcitationConfig load_excitation(const std::string& path) {
   const YAML::Node e = root["excitation"];
   r.check_keys(e, "excitation", {"mode", "input", "duration_s", "reference_scale", "savgol_window_s", "savgol_order",
                                  "max_points", "stabilizer", "reference", "settle_s", "sparse", "num_basis",
-                                 "restarts", "max_iterations", "normalize", "qdd_inputs"});
+                                 "restarts", "max_iterations", "normalize", "qdd_inputs", "validation"});
   x.present = true;
   x.mode = r.str(r.need(e, "excitation", "mode"), "excitation.mode");
   if (x.mode != "open_loop" && x.mode != "closed_loop") r.fail("excitation.mode", "expected open_loop or closed_loop");
@@ -50,6 +52,27 @@ ExcitationConfig load_excitation(const std::string& path) {
     x.qdd_inputs = r.str(e["qdd_inputs"], "excitation.qdd_inputs");
     if (x.qdd_inputs != "auto" && x.qdd_inputs != "own" && x.qdd_inputs != "all")
       r.fail("excitation.qdd_inputs", "expected auto, own or all");
+  }
+  if (e["validation"]) {
+    const YAML::Node v = e["validation"];
+    r.check_keys(v, "excitation.validation", {"block_s", "every", "max_error", "attempts"});
+    ValidationConfig& val = x.validation;
+    val.block_s = r.num_or(v, "excitation.validation", "block_s", val.block_s);
+    if (v["every"]) val.every = r.int32(v["every"], "excitation.validation.every");
+    if (v["attempts"]) val.attempts = r.int32(v["attempts"], "excitation.validation.attempts");
+    if (v["max_error"]) {
+      if (v["max_error"].IsSequence()) val.max_error = r.numbers(v["max_error"], "excitation.validation.max_error");
+      else val.max_error = {r.num(v["max_error"], "excitation.validation.max_error")};
+    }
+    if (!(val.block_s > 0) || !std::isfinite(val.block_s)) r.fail("excitation.validation.block_s", "must be positive");
+    if (val.every < 2) r.fail("excitation.validation.every", "must be >= 2 (every k-th block is held out)");
+    if (val.attempts < 1) r.fail("excitation.validation.attempts", "must be >= 1");
+    const std::size_t dof = static_cast<std::size_t>(run.n + run.m);
+    if (v["max_error"] && val.max_error.size() != 1 && val.max_error.size() != dof)
+      r.fail("excitation.validation.max_error", "expected one number or " + std::to_string(dof) + " (one per channel)");
+    for (double b : val.max_error)
+      if (!(b >= 0) || !std::isfinite(b))
+        r.fail("excitation.validation.max_error", "bounds must be finite and >= 0 (relative RMS error)");
   }
   if (!(x.duration_s > 0)) r.fail("excitation.duration_s", "must be positive");
   if (!(x.savgol_window_s > 0) || x.savgol_order < 2)

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "peic/core/error.hpp"
@@ -124,6 +125,62 @@ LearningData subsample(const LearningData& d, int max_rows) {
   return s;
 }
 
+LearningData select_rows(const LearningData& d, const std::vector<int>& rows) {
+  LearningData s;
+  s.input_names = d.input_names;
+  s.output_names = d.output_names;
+  const Eigen::Index R = static_cast<Eigen::Index>(rows.size());
+  s.t.resize(R);
+  s.X.resize(R, d.X.cols());
+  s.Y.resize(R, d.Y.cols());
+  s.qdd_true.resize(R, d.qdd_true.cols());
+  for (Eigen::Index r = 0; r < R; ++r) {
+    const int k = rows[static_cast<std::size_t>(r)];
+    if (k < 0 || k >= d.X.rows()) throw Error("select_rows: row index out of range");
+    s.t[r] = d.t[k];
+    s.X.row(r) = d.X.row(k);
+    s.Y.row(r) = d.Y.row(k);
+    s.qdd_true.row(r) = d.qdd_true.row(k);
+  }
+  return s;
+}
+
+HoldoutSplit holdout_split(const Eigen::VectorXd& t, double block_s, int every, double guard_s) {
+  if (!(block_s > 0) || !std::isfinite(block_s) || every < 2 || !(guard_s >= 0) || !std::isfinite(guard_s))
+    throw Error("holdout_split: need block_s > 0, every >= 2 and guard_s >= 0");
+  const Eigen::Index R = t.size();
+  for (Eigen::Index r = 1; r < R; ++r)
+    if (!(t[r] > t[r - 1])) throw Error("holdout_split: the sample times must be increasing");
+  HoldoutSplit sp;
+  if (R == 0) return sp;
+  std::vector<char> held(static_cast<std::size_t>(R), 0);
+  for (Eigen::Index r = 0; r < R; ++r) {
+    // a small tolerance keeps a row exactly on a block boundary out of the earlier block
+    const long b = static_cast<long>(std::floor((t[r] - t[0]) / block_s + 1e-9));
+    held[static_cast<std::size_t>(r)] = (b % every == every - 1) ? 1 : 0;
+  }
+  // distance in time to the nearest held-out row, both directions (two sweeps)
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> dist(static_cast<std::size_t>(R), inf);
+  double last = -inf;
+  for (Eigen::Index r = 0; r < R; ++r) {
+    if (held[static_cast<std::size_t>(r)]) last = t[r];
+    dist[static_cast<std::size_t>(r)] = t[r] - last;
+  }
+  last = inf;
+  for (Eigen::Index r = R - 1; r >= 0; --r) {
+    if (held[static_cast<std::size_t>(r)]) last = t[r];
+    dist[static_cast<std::size_t>(r)] = std::min(dist[static_cast<std::size_t>(r)], last - t[r]);
+  }
+  for (Eigen::Index r = 0; r < R; ++r) {
+    const std::size_t i = static_cast<std::size_t>(r);
+    if (held[i]) sp.validation.push_back(int(r));
+    else if (dist[i] <= guard_s + 1e-12) ++sp.guard_rows;
+    else sp.train.push_back(int(r));
+  }
+  return sp;
+}
+
 // ---- the pipeline -----------------------------------------------------------
 
 std::unique_ptr<DynamicsModel> nominal_model_of(const ExperimentConfig& cfg) {
@@ -145,6 +202,21 @@ gp::FitOptions fit_options(const ExperimentConfig& cfg, std::uint64_t seed) {
   f.hyperopt_subset = std::min(512, std::max(x.num_basis, 2));
   f.vfe_max_iterations = std::min(60, x.max_iterations);
   return f;
+}
+
+Eigen::VectorXd validation_bounds(const ExperimentConfig& cfg, const std::vector<double>& override_bounds) {
+  const int N = cfg.run().n + cfg.run().m;
+  const std::vector<double>& b = !override_bounds.empty() ? override_bounds : cfg.excitation.validation.max_error;
+  const std::string where = !override_bounds.empty() ? std::string("the validation bound")
+                                                      : cfg.run().path + ": excitation.validation.max_error";
+  if (b.size() > 1 && int(b.size()) != N)
+    throw Error(where + ": expected one value or " + std::to_string(N) + " (one per channel), got " +
+                std::to_string(b.size()));
+  for (double v : b)
+    if (!(v >= 0) || !std::isfinite(v)) throw Error(where + ": each bound must be finite and >= 0");
+  if (b.empty()) return Eigen::VectorXd::Constant(N, kDefaultMaxValidationError);
+  if (b.size() == 1) return Eigen::VectorXd::Constant(N, b[0]);
+  return Eigen::Map<const Eigen::VectorXd>(b.data(), N);
 }
 
 namespace {
@@ -217,7 +289,35 @@ Eigen::VectorXd rms_cols(const Eigen::MatrixXd& A) {
   return (A.array().square().colwise().sum() / double(A.rows())).sqrt().transpose();
 }
 
+std::string fmt(double v, int precision = 3) {
+  std::ostringstream os;
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+
+/// err / target, with 0 / 0 = 0 and e / 0 = inf.
+double relative(double err, double target) {
+  if (target > 0) return err / target;
+  return err > 0 ? std::numeric_limits<double>::infinity() : 0.0;
+}
+
 }  // namespace
+
+Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d) {
+  const int N = model.num_outputs();
+  if (d.Y.cols() != N || d.X.cols() != model.input_dim())
+    throw Error("rms_error: the data do not fit the model's inputs and outputs");
+  gp::GpWorkspace ws(model);
+  Eigen::MatrixXd err(d.X.rows(), N);
+  Eigen::VectorXd mu(N);
+  for (Eigen::Index r = 0; r < d.X.rows(); ++r) {
+    const Eigen::VectorXd xr = d.X.row(r).transpose();
+    gp::predict_mean(model, ws, xr, mu);
+    err.row(r) = (mu - d.Y.row(r).transpose()).transpose();
+  }
+  return rms_cols(err);
+}
 
 RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double duration_s) {
   const ExcitationConfig& x = cfg.excitation;
@@ -313,7 +413,37 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
     say(os.str());
   }
 
-  rep.train = subsample(rep.data, x.max_points);
+  // Held-out validation rows: contiguous blocks (neighbouring rows are strongly
+  // correlated; a random row split would validate on the training data's neighbours),
+  // with a guard of one Savitzky-Golay window (2 h samples) on either side.
+  const ValidationConfig& vc = x.validation;
+  ValidationReport& vr = rep.validation_report;
+  vr.block_s = vc.block_s;
+  vr.every = vc.every;
+  vr.bound = validation_bounds(cfg, lo.max_validation_error);
+  const int attempts = lo.attempts > 0 ? lo.attempts : vc.attempts;
+  const HoldoutSplit split = holdout_split(rep.data.t, vc.block_s, vc.every, 2.0 * rep.half_window / cfg.run().rate_hz);
+  vr.train_rows = int(split.train.size());
+  vr.validation_rows = int(split.validation.size());
+  vr.guard_rows = split.guard_rows;
+  if (int(split.train.size()) < min_rows || split.validation.empty())
+    throw Error("learning: the held-out split (" + fmt(vc.block_s) + " s of every " + fmt(vc.every * vc.block_s) +
+                " s) leaves " + std::to_string(split.train.size()) + " training and " +
+                std::to_string(split.validation.size()) + " validation rows of " + std::to_string(R) +
+                " (need " + std::to_string(min_rows) + " and at least one)" +
+                (rep.collection.failed ? "; the collection run failed: " + rep.collection.fail_reason +
+                                             " -- lower the excitation or use a stronger stabilizer"
+                                       : std::string(" -- collect longer or change excitation.validation")));
+  rep.validation = select_rows(rep.data, split.validation);
+  vr.target_rms = rms_cols(rep.validation.Y);
+  {
+    std::ostringstream os;
+    os << "validation split: " << vc.block_s << " s of every " << vc.every * vc.block_s << " s held out: " << vr.train_rows
+       << " training, " << vr.validation_rows << " held-out, " << vr.guard_rows << " guard rows";
+    say(os.str());
+  }
+  rep.train = subsample(select_rows(rep.data, split.train), x.max_points);
+
   // Which qdd entries of x each channel uses (qdd_inputs: auto; see learning.hpp):
   // channel inputs not used are trained constant and get zero weight.
   const int n = rep.collection.n, m = rep.collection.m;
@@ -327,71 +457,134 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
       if (use) rep.qdd_used[c].push_back(i);
     }
   }
-  gp::FitOptions fo = fit_options(cfg, lo.seed);
-  fo.input_names = rep.data.input_names;
-  fo.log = lo.log;
-  if (fo.sparse != gp::SparseMethod::kNone && rep.train.X.rows() < fo.num_basis) fo.num_basis = int(rep.train.X.rows());
-  t0 = std::chrono::steady_clock::now();
-  std::vector<gp::GpChannel> channels;
-  gp::GpModelMeta meta;
+  gp::FitOptions fo0 = fit_options(cfg, lo.seed);
+  fo0.input_names = rep.data.input_names;
+  fo0.log = lo.log;
+  if (fo0.sparse != gp::SparseMethod::kNone && rep.train.X.rows() < fo0.num_basis) fo0.num_basis = int(rep.train.X.rows());
   bool same_inputs = true;
   for (int c = 1; c < N; ++c) same_inputs = same_inputs && rep.qdd_used[c] == rep.qdd_used[0];
-  if (same_inputs) {  // one fit of every channel (gp::fit seeds channel c with seed + 7919 c)
-    Eigen::MatrixXd Xc = rep.train.X;
-    std::vector<int> masked;
-    for (int i = 0; i < N; ++i)
-      if (std::find(rep.qdd_used[0].begin(), rep.qdd_used[0].end(), i) == rep.qdd_used[0].end()) {
-        masked.push_back(2 * N + i);
-        Xc.col(2 * N + i).setZero();
-      }
-    fo.output_names = rep.data.output_names;
-    gp::GpModel mc = gp::fit(Xc, rep.train.Y, fo);
-    if (!masked.empty()) mc = mask_inputs(mc, masked);
-    meta = mc.meta();
-    channels = mc.channels();
-  }
-  for (int c = 0; c < N && !same_inputs; ++c) {
-    Eigen::MatrixXd Xc = rep.train.X;
-    std::vector<int> masked;
-    for (int i = 0; i < N; ++i)
-      if (std::find(rep.qdd_used[c].begin(), rep.qdd_used[c].end(), i) == rep.qdd_used[c].end()) {
-        masked.push_back(2 * N + i);
-        Xc.col(2 * N + i).setZero();
-      }
-    fo.output_names = {rep.data.output_names[c]};
-    fo.seed = lo.seed + 7919u * static_cast<std::uint64_t>(c);
-    gp::GpModel mc = gp::fit(Xc, rep.train.Y.col(c), fo);
-    if (!masked.empty()) mc = mask_inputs(mc, masked);
-    if (c == 0) meta = mc.meta();
-    channels.push_back(mc.channel(0));
-  }
-  // one model: the unmasked columns share the offset (same rows); masked ones have zero weight
-  meta.output_names = rep.data.output_names;
-  if (!same_inputs) meta.x_offset = rep.train.X.colwise().mean().transpose();
-  for (gp::GpChannel& ch : channels)
-    for (int i = 0; i < 3 * N; ++i)
-      if (ch.sqrt_w[i] == 0.0) ch.basis.col(i).setZero();
-  rep.model = gp::GpModel(std::move(meta), std::move(channels));
-  rep.train_seconds = seconds_since(t0);
 
-  // fit quality over every usable row
-  gp::GpWorkspace ws(rep.model);
-  Eigen::MatrixXd err(R, N);
-  Eigen::VectorXd mu(N);
-  for (Eigen::Index r = 0; r < R; ++r) {
-    const Eigen::VectorXd xr = rep.data.X.row(r).transpose();
-    gp::predict_mean(rep.model, ws, xr, mu);
-    err.row(r) = (mu - rep.data.Y.row(r).transpose()).transpose();
+  // One fit of every channel from `seed` with `restarts` starts. Channel c's fit depends
+  // only on its rows, its inputs and seed + 7919 c (gp::fit), so channels of different
+  // attempts (same rows, same inputs, same offsets) can be combined into one model.
+  auto fit_all = [&](std::uint64_t seed, int restarts) {
+    gp::FitOptions fo = fo0;
+    fo.seed = seed;
+    fo.restarts = restarts;
+    std::vector<gp::GpChannel> channels;
+    gp::GpModelMeta meta;
+    if (same_inputs) {  // one fit of every channel (gp::fit seeds channel c with seed + 7919 c)
+      Eigen::MatrixXd Xc = rep.train.X;
+      std::vector<int> masked;
+      for (int i = 0; i < N; ++i)
+        if (std::find(rep.qdd_used[0].begin(), rep.qdd_used[0].end(), i) == rep.qdd_used[0].end()) {
+          masked.push_back(2 * N + i);
+          Xc.col(2 * N + i).setZero();
+        }
+      fo.output_names = rep.data.output_names;
+      gp::GpModel mc = gp::fit(Xc, rep.train.Y, fo);
+      if (!masked.empty()) mc = mask_inputs(mc, masked);
+      meta = mc.meta();
+      channels = mc.channels();
+    }
+    for (int c = 0; c < N && !same_inputs; ++c) {
+      Eigen::MatrixXd Xc = rep.train.X;
+      std::vector<int> masked;
+      for (int i = 0; i < N; ++i)
+        if (std::find(rep.qdd_used[c].begin(), rep.qdd_used[c].end(), i) == rep.qdd_used[c].end()) {
+          masked.push_back(2 * N + i);
+          Xc.col(2 * N + i).setZero();
+        }
+      fo.output_names = {rep.data.output_names[c]};
+      fo.seed = seed + 7919u * static_cast<std::uint64_t>(c);
+      gp::GpModel mc = gp::fit(Xc, rep.train.Y.col(c), fo);
+      if (!masked.empty()) mc = mask_inputs(mc, masked);
+      if (c == 0) meta = mc.meta();
+      channels.push_back(mc.channel(0));
+    }
+    // one model: the unmasked columns share the offset (same rows); masked ones have zero weight
+    meta.output_names = rep.data.output_names;
+    if (!same_inputs) meta.x_offset = rep.train.X.colwise().mean().transpose();
+    for (gp::GpChannel& ch : channels)
+      for (int i = 0; i < 3 * N; ++i)
+        if (ch.sqrt_w[i] == 0.0) ch.basis.col(i).setZero();
+    return gp::GpModel(std::move(meta), std::move(channels));
+  };
+
+  t0 = std::chrono::steady_clock::now();
+  // Attempt a: seed + a kRefitSeedStride (another hyperparameter subset, so other
+  // inducing inputs, and other random starts) and restarts + a; only channels still
+  // beyond their bound are taken from it.
+  vr.error = Eigen::VectorXd::Constant(N, std::numeric_limits<double>::quiet_NaN());
+  vr.attempts = Eigen::VectorXi::Zero(N);
+  vr.seed.assign(N, 0);
+  std::vector<bool> pass(N, false);
+  gp::GpModelMeta meta;
+  std::vector<gp::GpChannel> kept(N);
+  for (int a = 0; a < attempts; ++a) {
+    const std::uint64_t seed = lo.seed + kRefitSeedStride * static_cast<std::uint64_t>(a);
+    const gp::GpModel ma = fit_all(seed, x.restarts + a);
+    if (a == 0) meta = ma.meta();
+    const Eigen::VectorXd e = rms_error(ma, rep.validation);
+    Eigen::VectorXd rel = Eigen::VectorXd::Constant(N, std::numeric_limits<double>::quiet_NaN());
+    std::ostringstream os;
+    os << "validation, fit " << a + 1 << " of at most " << attempts << " (seed " << seed << ", restarts "
+       << x.restarts + a << "):";
+    for (int c = 0; c < N; ++c) {
+      if (pass[c]) continue;
+      rel[c] = relative(e[c], vr.target_rms[c]);
+      // the best fit so far is kept (a refused model reports its best error)
+      if (a == 0 || rel[c] < vr.error[c]) {
+        kept[c] = ma.channel(c);
+        vr.error[c] = rel[c];
+        vr.seed[c] = seed;
+      }
+      vr.attempts[c] = a + 1;
+      pass[c] = rel[c] <= vr.bound[c];
+      os << " " << rep.data.output_names[c] << " " << fmt(rel[c]) << " of its RMS target (bound " << fmt(vr.bound[c])
+         << (pass[c] ? ", ok)" : ", BEYOND)");
+    }
+    say(os.str());
+    vr.attempt_errors.push_back(rel);
+    if (std::all_of(pass.begin(), pass.end(), [](bool p) { return p; })) break;
   }
-  rep.fit_rms_error = rms_cols(err);
+  vr.accepted = std::all_of(pass.begin(), pass.end(), [](bool p) { return p; });
+  rep.train_seconds = seconds_since(t0);
+  if (!vr.accepted) {
+    std::ostringstream os;
+    bool first = true;
+    for (int c = 0; c < N; ++c) {
+      if (pass[c]) continue;
+      os << (first ? "channel " : " Channel ") << rep.data.output_names[c] << ": the RMS error of its GP on the "
+         << vr.validation_rows << " held-out rows (" << fmt(vc.block_s) << " s of every " << fmt(vc.every * vc.block_s)
+         << " s, never trained on) is " << fmt(vr.error[c]) << " of the channel's RMS target there (" << fmt(vr.target_rms[c])
+         << "), beyond the bound " << fmt(vr.bound[c]) << ", after " << vr.attempts[c] << " fit"
+         << (vr.attempts[c] > 1 ? "s" : "") << " (errors";
+      for (const Eigen::VectorXd& ae : vr.attempt_errors) os << " " << fmt(ae[c]);
+      os << ").";
+      first = false;
+    }
+    os << " The GP model is refused: a controller using it may lose its balance. What to try: more fits"
+          " (excitation.validation.attempts, or another --seed), a larger GP (excitation.num_basis, max_points),"
+          " a longer or richer excitation (excitation.duration_s, excitation.input) so that the data cover the"
+          " motion; a larger bound (excitation.validation.max_error, peic_learn --max-validation-error) accepts"
+          " a fit that did not generalize to the held-out rows.";
+    throw FitRefused(os.str(), vr);
+  }
+  rep.model = gp::GpModel(std::move(meta), std::move(kept));
+
+  // fit quality over the training rows (not held out)
+  const LearningData train_rows = select_rows(rep.data, split.train);
+  rep.fit_rms_error = rms_error(rep.model, train_rows);
   {
     std::ostringstream os;
-    os << "GP (" << gp::to_string(fo.sparse) << "): N = " << rep.train.X.rows() << " rows";
+    os << "GP (" << gp::to_string(fo0.sparse) << "): N = " << rep.train.X.rows() << " rows";
     for (int c = 0; c < rep.model.num_outputs(); ++c) {
       const gp::ChannelHyper& h = rep.model.hyper(c);
       os << "\n  " << rep.model.output_names()[c] << ": M = " << rep.model.num_basis(c) << ", sf2 = " << h.signal_var
          << ", noise = " << h.noise_var << ", l = [" << h.lengthscales.transpose() << "], RMS error " << rep.fit_rms_error[c]
-         << " of RMS target " << rep.target_rms[c];
+         << " (training rows) of RMS target " << rep.target_rms[c] << "; validation " << fmt(vr.error[c]) << " of "
+         << fmt(vr.target_rms[c]) << " (fit " << vr.attempts[c] << ", seed " << vr.seed[c] << ")";
     }
     os << "\n  training " << rep.train_seconds << " s wall";
     say(os.str());

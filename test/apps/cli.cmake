@@ -9,7 +9,8 @@ set(_peic_cli_tests
   Json.test_quote_and_backslash_in_the_config_name_round_trip
   Json.test_no_state_gives_strict_json_with_nulls
   Json.test_fault_proxy_ready_file_and_summary
-  EndOfRun.test_controller_exits_with_the_plant)
+  EndOfRun.test_controller_exits_with_the_plant
+  Learn.test_refused_fit_writes_no_model_and_an_accepted_one_does)
 foreach(t ${_peic_cli_tests})
   add_test(NAME cli.${t}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.py

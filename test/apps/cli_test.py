@@ -333,6 +333,48 @@ class EndOfRun(unittest.TestCase):
             self.assertLessEqual(c["steps"], p["periods"])
 
 
+class Learn(unittest.TestCase):
+    """peic_learn's held-out validation: a refused fit exits 1 with one message naming the
+    channel, its error and the bound, and writes no model; an accepted one writes it."""
+
+    def learn(self, tmp, out, extra):
+        report = os.path.join(tmp, "report.json")
+        r = subprocess.run([tool("peic_learn"), "--config", config("furuta_eic_gp_n1.yaml"), "--repo", ARGS.repo,
+                            "--duration", "12", "--out", out, "--report", report, "--quiet"] + extra,
+                           capture_output=True, text=True, timeout=300)
+        return r, read_strict(report)
+
+    def test_refused_fit_writes_no_model_and_an_accepted_one_does(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "sub", "model.gpm")
+            r, rep = self.learn(tmp, out, ["--max-validation-error", "1e9,0", "--fit-attempts", "1"])
+            self.assertEqual(r.returncode, 1, r.stderr)
+            lines = r.stderr.splitlines()
+            self.assertEqual(len(lines), 1, r.stderr)
+            self.assertTrue(lines[0].startswith("peic_learn: model refused: channel He_u0:"), lines[0])
+            self.assertIn("beyond the bound 0,", lines[0])
+            self.assertIn("No model file was written", lines[0])
+            self.assertNotIn("He_a0", lines[0])
+            self.assertEqual(r.stdout, "")
+            self.assertFalse(os.path.exists(out))
+            self.assertEqual(os.listdir(tmp), ["report.json"])  # no partial file, no directory
+            self.assertFalse(rep["accepted"])
+            self.assertIsNone(rep["model"])
+            self.assertEqual(rep["validation"]["bound"], [1e9, 0.0])
+            self.assertEqual(rep["validation"]["fits"], [1, 1])
+            err = rep["validation"]["error"]
+            self.assertIn("%.3g" % err[1], lines[0])
+
+            r, rep = self.learn(tmp, out, ["--max-validation-error", "1e9"])
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertTrue(os.path.getsize(out) > 0)
+            self.assertTrue(rep["accepted"])
+            self.assertEqual(rep["model"], out)
+            # the same first fit, now accepted: the same held-out errors
+            self.assertEqual(rep["validation"]["error"], err)
+            self.assertIn("validation error He_a0 %.3f, He_u0 %.3f" % tuple(err), r.stdout)
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", required=True)

@@ -15,6 +15,24 @@
 
 namespace peic {
 
+/// Held-out validation of a GP fit (excitation.validation; experiment/learning.hpp,
+/// configs/README.md "Held-out validation"). Every `every`-th block of `block_s`
+/// seconds of the usable rows is held out (never trained on); each channel's RMS
+/// error on those rows, relative to its RMS target there, must be <= its bound.
+struct ValidationConfig {
+  double block_s = 1.0;   ///< held-out block length [s]
+  int every = 5;          ///< every k-th block is held out (k >= 2): 1/k of the data
+  /// Bound on the relative validation error per channel: one value (every channel) or
+  /// one per channel (H_a^e first, then H_u^e). Empty: kDefaultMaxValidationError.
+  std::vector<double> max_error;
+  int attempts = 3;       ///< fits per channel before the model is refused (>= 1)
+};
+
+/// Default bound when excitation.validation.max_error is not given: loose, it refuses a
+/// GP that learned next to nothing (relative error ~1: at its prior mean). The shipped
+/// GP configs set measured per-channel bounds (configs/README.md, "Held-out validation").
+inline constexpr double kDefaultMaxValidationError = 0.5;
+
 /// Excitation for the learning pipeline (Sec. III-A data; see configs/README.md).
 struct ExcitationConfig {
   bool present = false;
@@ -34,6 +52,7 @@ struct ExcitationConfig {
   int max_iterations = 200;                ///< GP: L-BFGS iterations per start
   bool normalize = true;                   ///< GP: normalize inputs and targets
   std::string qdd_inputs = "auto";         ///< GP: which qdd entries of x each channel uses: auto | own | all (learning.hpp)
+  ValidationConfig validation;             ///< held-out validation and its bound
 };
 
 struct ExperimentConfig {

@@ -27,8 +27,16 @@
 //      function of x when qdd_u is an input: the GP learns that identity and
 //      S^gp_u collapses to 0 = 0 (measured: BEM undetermined). "own": the H_u^e
 //      channels use qdd_u instead (n = m only); "all": the paper's literal x.
-//   4. subsample (uniformly in time, max_points rows), fit with peic::gp (exact,
-//      sod or vfe with num_basis basis points per channel), save a .gpm.
+//   4. hold out every `every`-th block of `block_s` seconds of the usable rows
+//      (excitation.validation; holdout_split below), subsample the rest
+//      (uniformly in time, max_points rows), fit with peic::gp (exact, sod or vfe
+//      with num_basis basis points per channel).
+//   5. validate: each channel's RMS error on the held-out rows relative to its RMS
+//      target there. A channel beyond its bound is refit with another seed (another
+//      hyperparameter subset, hence other inducing inputs) and one more restart, up
+//      to `attempts` fits; a channel still beyond it makes learn() throw
+//      FitRefused. The model returned is the validated one, trained on the
+//      training rows only: the error reported is the error of the model written.
 //
 // The simulator's true state is logged for evaluation only (the q_true, qdd_true
 // columns of the RunLog); it is used here solely to REPORT the accuracy of the
@@ -37,11 +45,14 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "peic/core/error.hpp"
 #include "peic/experiment/config.hpp"
 #include "peic/dynamics/model.hpp"
 #include "peic/experiment/closed_loop.hpp"
@@ -90,28 +101,83 @@ LearningData make_training_data(const RunLog& log, const DynamicsModel& nominal,
 /// Rows of d picked uniformly in time, at most max_rows of them.
 LearningData subsample(const LearningData& d, int max_rows);
 
+/// The rows `rows` of d (in that order).
+LearningData select_rows(const LearningData& d, const std::vector<int>& rows);
+
+/// A split of the usable rows into training and held-out (validation) rows.
+struct HoldoutSplit {
+  std::vector<int> train;       ///< row indices, increasing
+  std::vector<int> validation;  ///< row indices, increasing
+  int guard_rows = 0;           ///< rows in neither set (next to a held-out block)
+};
+
+/// Contiguous time blocks: the rows with t in block b = floor((t - t_0) / block_s)
+/// are held out when b % every == every - 1 (the first block is always trained on).
+/// Rows within guard_s of a held-out row and not held out themselves are in neither
+/// set (their Savitzky-Golay windows would share samples with held-out rows).
+/// t must be increasing. Throws peic::Error for block_s <= 0, every < 2, guard_s < 0.
+HoldoutSplit holdout_split(const Eigen::VectorXd& t, double block_s, int every, double guard_s);
+
+/// RMS(mu(x) - y) per channel of `model` over the rows of d.
+Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d);
+
 // ---- the pipeline -----------------------------------------------------------
 
 struct LearnOptions {
   double duration_s = -1.0;  ///< collection length (<= 0: excitation.duration_s)
-  std::uint64_t seed = 1;    ///< GP restarts / subset selection
+  std::uint64_t seed = 1;    ///< GP restarts / subset selection (attempt a uses seed + a kRefitSeedStride)
+  /// Overrides excitation.validation.max_error when not empty (one value or one per channel).
+  std::vector<double> max_validation_error;
+  int attempts = 0;          ///< > 0: overrides excitation.validation.attempts
   /// Collection plant: another MJCF of the same robot (absolute path, or relative to
   /// repo_root); empty: the config's plant.mjcf. The stabilizer runs on it too.
   std::string plant_model;
   std::function<void(const std::string&)> log;  ///< progress (optional)
 };
 
+/// Seed step between fit attempts (a prime, apart from gp::fit's channel stride 7919).
+inline constexpr std::uint64_t kRefitSeedStride = 104729;
+
+/// Held-out validation of one fit: what was measured and what was decided.
+struct ValidationReport {
+  double block_s = 0.0;
+  int every = 0;
+  int train_rows = 0, validation_rows = 0, guard_rows = 0;  ///< of the usable rows
+  Eigen::VectorXd bound;            ///< per channel, relative RMS error
+  Eigen::VectorXd target_rms;       ///< RMS(H^e) per channel over the held-out rows
+  /// Per attempt (outer), per channel: relative validation error of that attempt's fit
+  /// (NaN: the channel had passed before and was not refit).
+  std::vector<Eigen::VectorXd> attempt_errors;
+  Eigen::VectorXd error;            ///< relative validation error of the channels kept (refused: their best)
+  Eigen::VectorXi attempts;         ///< fits per channel
+  std::vector<std::uint64_t> seed;  ///< the seed of each channel's kept fit
+  bool accepted = false;
+};
+
+/// learn() found a channel beyond its validation bound after every attempt. what()
+/// is the user-facing paragraph; report() holds the measurements.
+class FitRefused : public Error {
+ public:
+  FitRefused(const std::string& what, ValidationReport report) : Error(what), report_(std::move(report)) {}
+  const ValidationReport& report() const { return report_; }
+
+ private:
+  ValidationReport report_;
+};
+
 struct LearningReport {
   RunLog collection;          ///< the collection run (model coordinates)
   LearningData data;          ///< every usable row
-  LearningData train;         ///< the rows given to gp::fit
+  LearningData train;         ///< the rows given to gp::fit (a subsample of the training rows)
+  LearningData validation;    ///< the held-out rows (never trained on)
+  ValidationReport validation_report;
   gp::GpModel model;
   int half_window = 0;        ///< Savitzky-Golay half window [samples]
   std::vector<std::vector<int>> qdd_used;  ///< per channel: the coordinates whose qdd enters it
   Eigen::VectorXd qdd_rms_error;  ///< diagnostics: RMS(qdd_sg - qdd_true) per coordinate (evaluation only)
   Eigen::VectorXd qdd_rms;        ///< RMS(qdd_true) per coordinate, for scale
-  Eigen::VectorXd fit_rms_error;  ///< RMS(mu(x) - H^e) per channel over ALL usable rows
-  Eigen::VectorXd target_rms;     ///< RMS(H^e) per channel
+  Eigen::VectorXd fit_rms_error;  ///< RMS(mu(x) - H^e) per channel over the training rows (not held out)
+  Eigen::VectorXd target_rms;     ///< RMS(H^e) per channel over all usable rows
   double collect_seconds = 0.0, train_seconds = 0.0;  ///< wall time
 };
 
@@ -120,7 +186,8 @@ RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double
 
 /// The whole pipeline for one experiment config (robot, nominal model, excitation).
 /// Throws peic::Error / FileError with a clear message (no excitation section,
-/// stabilizer for another robot, too little data, ...).
+/// stabilizer for another robot, too little data, ...) and FitRefused when a
+/// channel's validation error stays beyond its bound.
 LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, const LearnOptions& opt = {});
 
 /// Lengthscale reported for an input masked by mask_inputs (its weight sqrt(W_i) is exactly 0).
@@ -134,5 +201,9 @@ std::unique_ptr<DynamicsModel> nominal_model_of(const ExperimentConfig& cfg);
 
 /// The gp::fit options the excitation section asks for.
 gp::FitOptions fit_options(const ExperimentConfig& cfg, std::uint64_t seed);
+
+/// The validation bound per channel (dof entries) from excitation.validation.max_error
+/// or `override_bounds` (one value or dof values; each finite and >= 0; else peic::Error).
+Eigen::VectorXd validation_bounds(const ExperimentConfig& cfg, const std::vector<double>& override_bounds);
 
 }  // namespace peic::experiment
