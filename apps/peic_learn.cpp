@@ -74,6 +74,8 @@ Json report_json(const std::string& config, const std::string& out, std::uint64_
   val["train_rows"] = v.train_rows;
   val["validation_rows"] = v.validation_rows;
   val["guard_rows"] = v.guard_rows;
+  val["blocks"] = v.blocks;
+  val["min_blocks"] = v.min_blocks;
   val["bound"] = vec_json(v.bound);
   val["target_rms"] = vec_json(v.target_rms);
   val["error"] = vec_json(v.error);

@@ -172,8 +172,14 @@ HoldoutSplit holdout_split(const Eigen::VectorXd& t, double block_s, int every, 
     if (held[static_cast<std::size_t>(r)]) last = t[r];
     dist[static_cast<std::size_t>(r)] = std::min(dist[static_cast<std::size_t>(r)], last - t[r]);
   }
+  long last_block = -1;
   for (Eigen::Index r = 0; r < R; ++r) {
     const std::size_t i = static_cast<std::size_t>(r);
+    if (held[i]) {
+      const long b = static_cast<long>(std::floor((t[r] - t[0]) / block_s + 1e-9));
+      if (b != last_block) ++sp.blocks;
+      last_block = b;
+    }
     if (held[i]) sp.validation.push_back(int(r));
     else if (dist[i] <= guard_s + 1e-12) ++sp.guard_rows;
     else sp.train.push_back(int(r));
@@ -426,22 +432,45 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
   vr.train_rows = int(split.train.size());
   vr.validation_rows = int(split.validation.size());
   vr.guard_rows = split.guard_rows;
-  if (int(split.train.size()) < min_rows || split.validation.empty())
-    throw Error("learning: the held-out split (" + fmt(vc.block_s) + " s of every " + fmt(vc.every * vc.block_s) +
-                " s) leaves " + std::to_string(split.train.size()) + " training and " +
-                std::to_string(split.validation.size()) + " validation rows of " + std::to_string(R) +
-                " (need " + std::to_string(min_rows) + " and at least one)" +
-                (rep.collection.failed ? "; the collection run failed: " + rep.collection.fail_reason +
-                                             " -- lower the excitation or use a stronger stabilizer"
-                                       : std::string(" -- collect longer or change excitation.validation")));
-  rep.validation = select_rows(rep.data, split.validation);
-  vr.target_rms = rms_cols(rep.validation.Y);
+  vr.blocks = split.blocks;
+  vr.min_blocks = lo.min_validation_blocks;
+  if (lo.min_validation_blocks < 1) throw Error("learning: min_validation_blocks must be >= 1");
   {
     std::ostringstream os;
     os << "validation split: " << vc.block_s << " s of every " << vc.every * vc.block_s << " s held out: " << vr.train_rows
-       << " training, " << vr.validation_rows << " held-out, " << vr.guard_rows << " guard rows";
+       << " training, " << vr.validation_rows << " held-out (" << split.blocks << " blocks), " << vr.guard_rows
+       << " guard rows";
     say(os.str());
   }
+  rep.validation = select_rows(rep.data, split.validation);
+  vr.target_rms = rms_cols(rep.validation.Y);
+  vr.error = Eigen::VectorXd::Constant(N, std::numeric_limits<double>::quiet_NaN());
+  vr.attempts = Eigen::VectorXi::Zero(N);
+  vr.seed.assign(N, 0);
+  if (split.blocks < lo.min_validation_blocks) {
+    std::ostringstream os;
+    os << "the usable rows (" << fmt(rep.data.t[R - 1] - rep.data.t[0]) << " s) hold out only " << split.blocks
+       << " block" << (split.blocks == 1 ? "" : "s") << " of " << fmt(vc.block_s) << " s (" << vr.validation_rows
+       << " rows); validating a fit needs at least " << lo.min_validation_blocks
+       << " (1-2 s of held-out data did not tell fits that fell from fits that held). The GP model is refused"
+          " without a fit.";
+    if (rep.collection.failed)
+      os << " The collection run failed at t = " << fmt(rep.collection.fail_time) << " s (" << rep.collection.fail_reason
+         << "): lower the excitation or use a stronger stabilizer so that it runs at least "
+         << fmt(vc.block_s * vc.every * lo.min_validation_blocks) << " s.";
+    else
+      os << " Collect at least " << fmt(vc.block_s * vc.every * lo.min_validation_blocks)
+         << " s (excitation.duration_s, --duration) or hold out shorter blocks (excitation.validation).";
+    throw FitRefused(os.str(), vr);
+  }
+  if (int(split.train.size()) < min_rows)
+    throw Error("learning: the held-out split (" + fmt(vc.block_s) + " s of every " + fmt(vc.every * vc.block_s) +
+                " s) leaves " + std::to_string(split.train.size()) + " training and " +
+                std::to_string(split.validation.size()) + " validation rows of " + std::to_string(R) +
+                " (need " + std::to_string(min_rows) + ")" +
+                (rep.collection.failed ? "; the collection run failed: " + rep.collection.fail_reason +
+                                             " -- lower the excitation or use a stronger stabilizer"
+                                       : std::string(" -- collect longer or change excitation.validation")));
   rep.train = subsample(select_rows(rep.data, split.train), x.max_points);
 
   // Which qdd entries of x each channel uses (qdd_inputs: auto; see learning.hpp):
@@ -515,9 +544,6 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
   // Attempt a: seed + a kRefitSeedStride (another hyperparameter subset, so other
   // inducing inputs, and other random starts) and restarts + a; only channels still
   // beyond their bound are taken from it.
-  vr.error = Eigen::VectorXd::Constant(N, std::numeric_limits<double>::quiet_NaN());
-  vr.attempts = Eigen::VectorXi::Zero(N);
-  vr.seed.assign(N, 0);
   std::vector<bool> pass(N, false);
   gp::GpModelMeta meta;
   std::vector<gp::GpChannel> kept(N);

@@ -8,6 +8,7 @@ Run one case: cli_test.py --bin BUILD/apps --repo SRC Case.test_name
 import argparse
 import json
 import os
+import re
 import signal
 import socket
 import struct
@@ -337,10 +338,22 @@ class Learn(unittest.TestCase):
     """peic_learn's held-out validation: a refused fit exits 1 with one message naming the
     channel, its error and the bound, and writes no model; an accepted one writes it."""
 
+    def small_config(self, tmp):
+        """The Furuta S^n1 config with a small GP (seconds to fit); its paths stay relative to --repo."""
+        with open(config("furuta_eic_gp_n1.yaml")) as f:
+            text = f.read()
+        for key, value in (("max_points", 400), ("num_basis", 40), ("restarts", 1), ("max_iterations", 40)):
+            text, n = re.subn(rf"^  {key}: *[0-9]+", f"  {key}: {value}", text, flags=re.M)
+            self.assertEqual(n, 1, key)
+        path = os.path.join(tmp, "small.yaml")
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
     def learn(self, tmp, out, extra):
         report = os.path.join(tmp, "report.json")
-        r = subprocess.run([tool("peic_learn"), "--config", config("furuta_eic_gp_n1.yaml"), "--repo", ARGS.repo,
-                            "--duration", "12", "--out", out, "--report", report, "--quiet"] + extra,
+        r = subprocess.run([tool("peic_learn"), "--config", self.small_config(tmp), "--repo", ARGS.repo,
+                            "--duration", "20", "--out", out, "--report", report, "--quiet"] + extra,
                            capture_output=True, text=True, timeout=300)
         return r, read_strict(report)
 
@@ -357,7 +370,7 @@ class Learn(unittest.TestCase):
             self.assertNotIn("He_a0", lines[0])
             self.assertEqual(r.stdout, "")
             self.assertFalse(os.path.exists(out))
-            self.assertEqual(os.listdir(tmp), ["report.json"])  # no partial file, no directory
+            self.assertEqual(sorted(os.listdir(tmp)), ["report.json", "small.yaml"])  # no partial file, no directory
             self.assertFalse(rep["accepted"])
             self.assertIsNone(rep["model"])
             self.assertEqual(rep["validation"]["bound"], [1e9, 0.0])

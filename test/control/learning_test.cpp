@@ -1,8 +1,9 @@
 // The learning pipeline's held-out validation (experiment/learning.hpp): the
 // split into contiguous training and held-out blocks, the validation section of
 // a config, and learn() accepting a good fit, refitting a channel beyond its
-// bound and refusing a fit that stays beyond it. The learn() cases run a short
-// Furuta collection (12 s) and a small GP (seconds, deterministic).
+// bound and refusing a fit that stays beyond it or has too few held-out blocks.
+// The learn() cases run a short Furuta collection (20 s) and a small GP (seconds,
+// deterministic).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -52,6 +53,7 @@ TEST(HoldoutSplit, DisjointBlocksWithGuardsCoverEveryRow) {
   }
   // 6 blocks of 400 rows in 30 s
   EXPECT_EQ(sp.validation.size(), 6u * 400u);
+  EXPECT_EQ(sp.blocks, 6);
   // no training row within the guard of a held-out row; the guard rows are exactly those
   int guard_rows = 0;
   for (int r = 0; r < 12000; ++r) {
@@ -78,8 +80,11 @@ TEST(HoldoutSplit, NoGuardAndAShortRecord) {
   EXPECT_EQ(sp.validation.front(), 20);
   EXPECT_EQ(sp.validation.back(), 79);
   EXPECT_EQ(sp.train.size(), 60u);
+  EXPECT_EQ(sp.blocks, 2);
   // a record shorter than one block holds nothing out
-  EXPECT_TRUE(experiment::holdout_split(times(5, 0.0, 10.0), 1.0, 5, 0.1).validation.empty());
+  const experiment::HoldoutSplit none = experiment::holdout_split(times(5, 0.0, 10.0), 1.0, 5, 0.1);
+  EXPECT_TRUE(none.validation.empty());
+  EXPECT_EQ(none.blocks, 0);
 }
 
 TEST(HoldoutSplit, RefusesBadArguments) {
@@ -156,10 +161,10 @@ TEST(ValidationConfig, BadValuesNameTheKey) {
 
 // ---- learn() ----------------------------------------------------------------------
 
-/// The Furuta S^n1 config, shortened: 12 s of collection (two held-out blocks), a small GP.
-ExperimentConfig short_config() {
+/// The Furuta S^n1 config, shortened: `seconds` of collection, a small GP.
+ExperimentConfig short_config(double seconds = 20.0) {
   ExperimentConfig cfg = load_experiment_config(kRepo + "/configs/furuta_eic_gp_n1.yaml");
-  cfg.excitation.duration_s = 12.0;
+  cfg.excitation.duration_s = seconds;
   cfg.excitation.max_points = 400;
   cfg.excitation.num_basis = 40;
   cfg.excitation.restarts = 1;
@@ -173,7 +178,11 @@ TEST(LearnValidation, AGoodFitPassesAndIsTheModelValidated) {
   const experiment::LearningReport rep = experiment::learn(cfg, kRepo, lo);
   const experiment::ValidationReport& v = rep.validation_report;
   ASSERT_TRUE(v.accepted);
-  EXPECT_EQ(v.validation_rows, 2 * 400);  // [4, 5) and [9, 10) s of the usable rows
+  // [4, 5), [9, 10), [14, 15) s after the first usable row, and [19, 19.9) up to the last
+  EXPECT_EQ(v.blocks, 4);
+  EXPECT_GT(v.validation_rows, 3 * 400);
+  EXPECT_LT(v.validation_rows, 4 * 400);
+  EXPECT_EQ(v.validation_rows, int(rep.validation.t.size()));
   EXPECT_EQ(v.train_rows + v.validation_rows + v.guard_rows, int(rep.data.X.rows()));
   EXPECT_EQ(v.bound, experiment::validation_bounds(cfg, {}));
   // the model returned is the one validated: its held-out error is the reported one
@@ -209,7 +218,10 @@ TEST(LearnValidation, BoundZeroIsRefusedAfterEveryAttempt) {
   ASSERT_EQ(v.attempt_errors.size(), 2u);
   const std::string what = e.what();
   for (const char* name : {"He_a0", "He_u0"})
-    EXPECT_NE(what.find(std::string(name) + ": the RMS error of its GP on the 800 held-out rows"), std::string::npos) << what;
+    EXPECT_NE(what.find(std::string(name) + ": the RMS error of its GP on the " + std::to_string(v.validation_rows) +
+                        " held-out rows (1 s of every 5 s, never trained on)"),
+              std::string::npos)
+        << what;
   EXPECT_NE(what.find("beyond the bound 0,"), std::string::npos) << what;
   EXPECT_NE(what.find("after 2 fits"), std::string::npos) << what;
   EXPECT_NE(what.find("excitation.validation.max_error"), std::string::npos) << what;
@@ -258,6 +270,28 @@ TEST(LearnValidation, ARefitWithinTheBoundIsAccepted) {
   EXPECT_EQ(v.error[0], b);
   EXPECT_EQ(v.seed[0], 1 + experiment::kRefitSeedStride * std::uint64_t(later));
   EXPECT_NEAR(experiment::rms_error(rep.model, rep.validation)[0] / v.target_rms[0], b, 1e-12);
+}
+
+TEST(LearnValidation, TooFewHeldOutBlocksAreRefusedWithoutAFit) {
+  // 12 s of collection: 2 held-out blocks, fewer than the 4 a validation needs
+  const ExperimentConfig cfg = short_config(12.0);
+  experiment::LearnOptions lo;
+  const experiment::FitRefused e = refused(cfg, lo);
+  EXPECT_EQ(e.report().blocks, 2);
+  EXPECT_EQ(e.report().min_blocks, experiment::kMinValidationBlocks);
+  EXPECT_TRUE(e.report().attempt_errors.empty());  // no fit
+  EXPECT_EQ(e.report().attempts, Eigen::Vector2i::Zero());
+  const std::string what = e.what();
+  EXPECT_NE(what.find("hold out only 2 blocks of 1 s"), std::string::npos) << what;
+  EXPECT_NE(what.find("needs at least 4"), std::string::npos) << what;
+  EXPECT_NE(what.find("Collect at least 20 s"), std::string::npos) << what;
+  // the same data with 2 blocks allowed: fitted and validated
+  lo.min_validation_blocks = 2;
+  const experiment::LearningReport rep = experiment::learn(cfg, kRepo, lo);
+  EXPECT_TRUE(rep.validation_report.accepted);
+  EXPECT_EQ(rep.validation_report.blocks, 2);
+  lo.min_validation_blocks = 0;
+  EXPECT_THROW(experiment::learn(cfg, kRepo, lo), Error);
 }
 
 }  // namespace

@@ -109,6 +109,7 @@ struct HoldoutSplit {
   std::vector<int> train;       ///< row indices, increasing
   std::vector<int> validation;  ///< row indices, increasing
   int guard_rows = 0;           ///< rows in neither set (next to a held-out block)
+  int blocks = 0;               ///< held-out blocks with at least one row
 };
 
 /// Contiguous time blocks: the rows with t in block b = floor((t - t_0) / block_s)
@@ -123,12 +124,19 @@ Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d);
 
 // ---- the pipeline -----------------------------------------------------------
 
+/// Default LearnOptions::min_validation_blocks: with 1 s of every 5 s, 20 s of usable rows.
+inline constexpr int kMinValidationBlocks = 4;
+
 struct LearnOptions {
   double duration_s = -1.0;  ///< collection length (<= 0: excitation.duration_s)
   std::uint64_t seed = 1;    ///< GP restarts / subset selection (attempt a uses seed + a kRefitSeedStride)
   /// Overrides excitation.validation.max_error when not empty (one value or one per channel).
   std::vector<double> max_validation_error;
   int attempts = 0;          ///< > 0: overrides excitation.validation.attempts
+  /// Fewer held-out blocks than this: the model is refused before any fit (FitRefused).
+  /// 1-2 s of held-out data did not tell the leg fits that fell from those that held
+  /// (configs/README.md, "Held-out validation"). >= 1.
+  int min_validation_blocks = kMinValidationBlocks;
   /// Collection plant: another MJCF of the same robot (absolute path, or relative to
   /// repo_root); empty: the config's plant.mjcf. The stabilizer runs on it too.
   std::string plant_model;
@@ -143,6 +151,7 @@ struct ValidationReport {
   double block_s = 0.0;
   int every = 0;
   int train_rows = 0, validation_rows = 0, guard_rows = 0;  ///< of the usable rows
+  int blocks = 0, min_blocks = 0;   ///< held-out blocks, and the fewest accepted
   Eigen::VectorXd bound;            ///< per channel, relative RMS error
   Eigen::VectorXd target_rms;       ///< RMS(H^e) per channel over the held-out rows
   /// Per attempt (outer), per channel: relative validation error of that attempt's fit
