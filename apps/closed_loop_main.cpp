@@ -18,7 +18,7 @@ const char* kFooter = "Exit status: 0 bounded, 1 the run failed (fell, left the 
 int main(int argc, char** argv) {
   peic::cli::App app("peic_closed_loop", kUsage, kFooter);
   std::string config, csv, gp_model, plant_model, repo_arg, stall_text, qdd_mode;
-  double duration = -1, bem_budget_ms = -1;
+  double duration = -1, bem_budget_ms = -1, stats_from = 0;
   long delay = 0;  // checked by the run (RunSetup)
   app.add_option("CONFIG.yaml", config, "the experiment config")->required();
   app.add_option("--csv", csv, "write the run log (one row per control step)")->option_text("FILE");
@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("--gp-model", gp_model, "GP model for a GP-based controller (default: the config's)")
       ->option_text("FILE");
   app.add_option("--plant-model", plant_model, "another MJCF of the same robot")->option_text("FILE");
+  app.add_option("--stats-from", stats_from, "the |e| statistics from this time on (default 0: the whole run)")
+      ->option_text("S")
+      ->check(peic::cli::non_negative());
   app.add_option("--bem-time-budget-ms", bem_budget_ms, "BEM time budget (0: none, deterministic; default: the config's)")
       ->option_text("MS");
   app.add_option("--repo", repo_arg, "where the config's relative paths start (default: the source tree)")
@@ -65,7 +68,7 @@ int main(int argc, char** argv) {
     opt.input_delay_substeps = static_cast<int>(delay);
     if (stall_opt->count() > 0) opt.outages.push_back(stall);
     const experiment::RunLog log = experiment::run_closed_loop(plant, sensors, *stack.controller, opt);
-    const experiment::ErrorStats s = experiment::error_stats(log);
+    const experiment::ErrorStats s = experiment::error_stats(log, stats_from);
     std::printf("%s: %s, %d steps (%.2f s), bem failures %ld (timeouts %ld), saturated steps %ld\n", cfg.run().name.c_str(),
                 log.failed ? ("FAILED at t = " + std::to_string(log.fail_time) + " s: " + log.fail_reason).c_str()
                            : "bounded",
