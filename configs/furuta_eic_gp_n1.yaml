@@ -66,5 +66,5 @@ excitation:
   # never trained on; each channel's RMS error there, relative to its RMS target, must be
   # within max_error (He_a0, He_u0), else refit (other seed, one more restart), at most
   # `attempts` fits, then refused. Measured: fits that hold 0.08-0.18 / 0.06-0.40; a GP
-  # at its prior mean (learned nothing) 1.0 / 0.65-1.0.
+  # at its prior mean (learned nothing) 1.0 / 0.41-1.0.
   validation: {block_s: 1.0, every: 5, max_error: [0.25, 0.5], attempts: 3}

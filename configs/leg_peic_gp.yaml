@@ -52,7 +52,7 @@ excitation:
   # the original sum-of-sines x0.15 (peaks ~0.1 / 0.18 N m).
   # Measured (30 s, BEM without deadline, after 2 s; configs/README.md, "Leg:
   # sensors and BEM derivatives"): GP-PEIC bounded for peic_learn --seed 1..6,
-  # |e1| 0.003 (max <= 0.014), |e2| 0.024-0.034 (max 0.066-0.094) rad.
+  # |e1| 0.002-0.005 (max <= 0.018), |e2| 0.031-0.043 (max 0.080-0.139) rad.
   mode: closed_loop
   stabilizer: configs/leg_peic_physical.yaml
   duration_s: 30
@@ -72,7 +72,8 @@ excitation:
   normalize: true
   qdd_inputs: auto          # every channel on qdd_a (qdd_u zero weight)
   # Held-out validation (configs/README.md, "Held-out validation"), bounds for He_a0 (yaw),
-  # He_a1 (hip), He_u0 (top). Measured: fits that hold 0.12-0.14 / 0.02-0.17 / 0.06-0.21;
-  # fits that fell 0.23-0.89 on the yaw channel (training error 0.04-0.07: they do not
-  # generalize), 0.32-0.39 on the top channel.
+  # He_a1 (hip), He_u0 (top). Measured: fits that hold 0.09-0.19 / 0.02-0.17 / 0.02-0.21
+  # (and 0.21-0.34 on the yaw channel, refused); fits that fell 0.23-0.89 on the yaw
+  # channel (training error 0.04-0.07: they do not generalize; from collections that fell
+  # before 20 s, which peic_learn refuses anyway), 0.32-0.39 on the top channel.
   validation: {block_s: 1.0, every: 5, max_error: [0.2, 0.25, 0.25], attempts: 3}
