@@ -30,8 +30,10 @@ const char* kUsage =
     "config gives none, the shipped GP configs give measured ones) is refit with\n"
     "another seed and one more restart, up to validation.attempts fits (default 3);\n"
     "still beyond it, the model is refused: exit status 1, one message naming the\n"
-    "channel, its error and the bound, nothing written to --out. The model written\n"
-    "is the one validated (trained without the held-out rows).";
+    "channel, its error and the bound, nothing written to --out. So is a model with\n"
+    "fewer than 4 held-out blocks (less than 20 s of usable rows with the defaults),\n"
+    "before any fit. The model written is the one validated (trained without the\n"
+    "held-out rows).";
 const char* kFooter = "Exit status: 0 model written, 1 error or model refused (no model file written), 2 usage.";
 
 void write_data_csv(const peic::experiment::LearningData& d, const std::string& path) {
@@ -155,7 +157,15 @@ int main(int argc, char** argv) {
     experiment::LearnOptions lo;
     lo.duration_s = duration;
     lo.seed = static_cast<std::uint64_t>(seed);
-    if (!max_error.empty()) lo.max_validation_error = cli::split_numbers(max_error);
+    if (!max_error.empty()) {
+      lo.max_validation_error = cli::split_numbers(max_error);
+      try {
+        experiment::validation_bounds(cfg, lo.max_validation_error);
+      } catch (const Error& e) {
+        const std::string what = e.what();
+        app.fail("--max-validation-error: " + what.substr(what.find(": ") + 2));
+      }
+    }
     lo.attempts = static_cast<int>(attempts);
     if (!plant_model.empty()) {
       if (!std::filesystem::exists(plant_model)) throw FileError(plant_model, "--plant-model: no such file");

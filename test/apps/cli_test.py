@@ -220,6 +220,11 @@ class Usage(unittest.TestCase):
                 ("peic_controller", ["--config", cfg, "--progress-s", "-1"], "--progress-s"),
                 ("peic_controller", ["--config", cfg, "--trigger", "sometimes"], "--trigger"),
                 ("peic_learn", ["--config", cfg, "--duration", "nan"], "--duration"),
+                ("peic_learn", ["--config", config("furuta_eic_gp_n1.yaml"), "--max-validation-error", "-1"],
+                 "--max-validation-error: each bound must be finite and >= 0"),
+                ("peic_learn", ["--config", config("furuta_eic_gp_n1.yaml"), "--max-validation-error", "0.1,0.2,0.3"],
+                 "--max-validation-error: expected one value or 2"),
+                ("peic_learn", ["--config", cfg, "--fit-attempts", "0"], "--fit-attempts"),
                 ("peic_lcm_fault_proxy", ["--plant-url", "a", "--controller-url", "b", "--drop", "1.5"], "--drop"),
                 ("peic_closed_loop", [cfg, "--stall", "1,x,2"], "--stall expects T,HOLD,ZERO")):
             with self.subTest(program=name, args=args):
