@@ -8,6 +8,7 @@ Run one case: cli_test.py --bin BUILD/apps --repo SRC Case.test_name
 import argparse
 import json
 import os
+import re
 import signal
 import socket
 import struct
@@ -220,6 +221,11 @@ class Usage(unittest.TestCase):
                 ("peic_controller", ["--config", cfg, "--progress-s", "-1"], "--progress-s"),
                 ("peic_controller", ["--config", cfg, "--trigger", "sometimes"], "--trigger"),
                 ("peic_learn", ["--config", cfg, "--duration", "nan"], "--duration"),
+                ("peic_learn", ["--config", config("furuta_eic_gp_n1.yaml"), "--max-validation-error", "-1"],
+                 "--max-validation-error: each bound must be finite and >= 0"),
+                ("peic_learn", ["--config", config("furuta_eic_gp_n1.yaml"), "--max-validation-error", "0.1,0.2,0.3"],
+                 "--max-validation-error: expected one value or 2"),
+                ("peic_learn", ["--config", cfg, "--fit-attempts", "0"], "--fit-attempts"),
                 ("peic_lcm_fault_proxy", ["--plant-url", "a", "--controller-url", "b", "--drop", "1.5"], "--drop"),
                 ("peic_closed_loop", [cfg, "--stall", "1,x,2"], "--stall expects T,HOLD,ZERO")):
             with self.subTest(program=name, args=args):
@@ -357,6 +363,60 @@ class EndOfRun(unittest.TestCase):
             self.assertEqual(p["periods"], 2 * 400)
             self.assertGreater(c["steps"], 0)
             self.assertLessEqual(c["steps"], p["periods"])
+
+
+class Learn(unittest.TestCase):
+    """peic_learn's held-out validation: a refused fit exits 1 with one message naming the
+    channel, its error and the bound, and writes no model; an accepted one writes it."""
+
+    def small_config(self, tmp):
+        """The Furuta S^n1 config with a small GP (seconds to fit); its paths stay relative to --repo."""
+        with open(config("furuta_eic_gp_n1.yaml")) as f:
+            text = f.read()
+        for key, value in (("max_points", 400), ("num_basis", 40), ("restarts", 1), ("max_iterations", 40)):
+            text, n = re.subn(rf"^  {key}: *[0-9]+", f"  {key}: {value}", text, flags=re.M)
+            self.assertEqual(n, 1, key)
+        path = os.path.join(tmp, "small.yaml")
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def learn(self, tmp, out, extra):
+        report = os.path.join(tmp, "report.json")
+        r = subprocess.run([tool("peic_learn"), "--config", self.small_config(tmp), "--repo", ARGS.repo,
+                            "--duration", "20", "--out", out, "--report", report, "--quiet"] + extra,
+                           capture_output=True, text=True, timeout=300)
+        return r, read_strict(report)
+
+    def test_refused_fit_writes_no_model_and_an_accepted_one_does(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "sub", "model.gpm")
+            r, rep = self.learn(tmp, out, ["--max-validation-error", "1e9,0", "--fit-attempts", "1"])
+            self.assertEqual(r.returncode, 1, r.stderr)
+            lines = r.stderr.splitlines()
+            self.assertEqual(len(lines), 1, r.stderr)
+            self.assertTrue(lines[0].startswith("peic_learn: model refused: channel He_u0:"), lines[0])
+            self.assertIn("beyond the bound 0,", lines[0])
+            self.assertIn("No model file was written", lines[0])
+            self.assertNotIn("He_a0", lines[0])
+            self.assertEqual(r.stdout, "")
+            self.assertFalse(os.path.exists(out))
+            self.assertEqual(sorted(os.listdir(tmp)), ["report.json", "small.yaml"])  # no partial file, no directory
+            self.assertFalse(rep["accepted"])
+            self.assertIsNone(rep["model"])
+            self.assertEqual(rep["validation"]["bound"], [1e9, 0.0])
+            self.assertEqual(rep["validation"]["fits"], [1, 1])
+            err = rep["validation"]["error"]
+            self.assertIn("%.3g" % err[1], lines[0])
+
+            r, rep = self.learn(tmp, out, ["--max-validation-error", "1e9"])
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertTrue(os.path.getsize(out) > 0)
+            self.assertTrue(rep["accepted"])
+            self.assertEqual(rep["model"], out)
+            # the same first fit, now accepted: the same held-out errors
+            self.assertEqual(rep["validation"]["error"], err)
+            self.assertIn("validation error He_a0 %.3f, He_u0 %.3f" % tuple(err), r.stdout)
 
 
 if __name__ == "__main__":
