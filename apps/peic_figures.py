@@ -120,7 +120,7 @@ def figure_4f(ax, c, bound):
     for (lo, hi, colr, what) in ((f0, f1, "tab:blue", "fit"), (c0, c1, "tab:orange", "check")):
         k = [i for i, t in enumerate(c["t"]) if lo <= t < hi]
         ax.plot([max(c["e_norm"][i], 1e-6) for i in k], [max(c["edot_norm"][i], 1e-6) for i in k], ".", ms=1.5,
-                color=colr, label=f"{what} window, t in [{lo:.0f}, {hi:.0f}) s")
+                color=colr, label=f"{what} window, t in [{lo:.1f}, {hi:.1f}) s")
     e, ed = bound["e_bound"], bound["edot_bound"]
     ax.plot([1e-4, e, e], [ed, ed, 1e-3], "k--", lw=1.0,
             label=f"ultimate bound (L1 route): {100 * bound['inside_check']:.1f} % of the check window inside")

@@ -488,7 +488,8 @@ class Runner(unittest.TestCase):
             with open(config("furuta_eic_physical.yaml")) as f, open(cfg, "w") as g:
                 g.write(f.read())
             out = self.run_experiment(tmp, cfg, "--duration", "0.5")
-            self.assertEqual(set(out), {"results.json", 'q"uote\\back.controller.json', 'q"uote\\back.plant.json'})
+            self.assertEqual(set(out), {"results.json", 'q"uote\\back.controller.json', 'q"uote\\back.plant.json',
+                                        'q"uote\\back.bound.json'})
             run = out["results.json"]["runs"][0]
             self.assertEqual(run["config"], os.path.realpath(cfg))
             self.assertTrue(all(math.isfinite(x) for x in run["e_abs_mean"]))
