@@ -135,11 +135,14 @@ def figure_4f(ax, c, bound):
 
 
 def figure_4(out_dir, runs, path):
-    """Fig. 4: (a) motion and (b) errors under PEIC, (c) motion under EIC, (d)/(e) p_a under PEIC/EIC, (f) error plane."""
+    """Fig. 4: (a) motion and (b) errors under PEIC, (c) motion under EIC, (d)/(e) p_a under PEIC/EIC, (f) error
+    plane; (g)/(h) motion and errors under PEIC with the paper's gains (peic_experiment's peic_gp_paper_gains)."""
     plt = _plt()
-    by = {(r["controller"], r["nominal"]): r for r in runs}
-    peic, eic = by.get(("peic-gp", "leg")), by.get(("eic-gp", "leg"))
-    fig, ax = plt.subplots(3, 2, figsize=(12, 11))
+    by = {r.get("label") or f"{r['controller']}/{r['nominal']}": r for r in runs}
+    peic = by.get("peic_gp") or by.get("peic-gp/leg")
+    eic = by.get("eic_gp") or by.get("eic-gp/leg")
+    paper = by.get("peic_gp_paper_gains")
+    fig, ax = plt.subplots(4 if paper else 3, 2, figsize=(12, 14.5 if paper else 11))
     ax = ax.flatten()
     if peic:
         c = read_columns(os.path.join(out_dir, peic["csv"]))
@@ -175,11 +178,26 @@ def figure_4(out_dir, runs, path):
         p1, p2 = leg_pa(c)
         ax[4].plot(t, p1, lw=0.9, label="$p_{a1}$")
         ax[4].plot(t, p2, lw=0.9, label="$p_{a2}$ (uncontrolled)")
+    if paper:
+        c = read_columns(os.path.join(out_dir, paper["csv"]))
+        t = c["t"]
+        for i, (name, colr) in enumerate((("\\theta_1", "tab:blue"), ("\\theta_2", "tab:orange"))):
+            ax[6].plot(t, c[f"q{i + 1}"], color=colr, lw=0.9, label=f"${name}$")
+            ax[6].plot(t, c[f"ref{i + 1}"], color=colr, lw=0.9, ls="--", label=f"${name}^d$")
+            ax[7].plot(t, c[f"e{i + 1}"], color=colr, lw=0.9, label=f"$e_{i + 1}$")
+        ax[6].plot(t, c["q3"], color="tab:green", lw=0.9, label="$\\theta_3$")
+        if paper["diverged"]:
+            for a in (ax[6], ax[7]):
+                a.axvline(paper["diverge_time_s"], color="red", lw=0.8,
+                          label=f"diverged at {paper['diverge_time_s']:.2f} s")
     titles = ["motion profiles, PEIC", "tracking errors, PEIC", "motion profiles, EIC",
-              "$p_a = V^T q_a$, PEIC", "$p_a = V^T q_a$, EIC", "error trajectory, PEIC"]
-    ylabels = ["angle (rad)", "error (rad)", "angle (rad)", "$p_a$ (rad)", "$p_a$ (rad)", "$\\|\\dot e_a\\|$ (rad/s)"]
+              "$p_a = V^T q_a$, PEIC", "$p_a = V^T q_a$, EIC", "error trajectory, PEIC",
+              "motion profiles, PEIC with the paper's gains (implicit BEM derivatives)",
+              "tracking errors, PEIC with the paper's gains"]
+    ylabels = ["angle (rad)", "error (rad)", "angle (rad)", "$p_a$ (rad)", "$p_a$ (rad)", "$\\|\\dot e_a\\|$ (rad/s)",
+               "angle (rad)", "error (rad)"]
     for i, a in enumerate(ax):
-        a.set_title(f"({'abcdef'[i]}) {titles[i]}", loc="left", fontsize=10)
+        a.set_title(f"({'abcdefgh'[i]}) {titles[i]}", loc="left", fontsize=10)
         a.set_ylabel(ylabels[i])
         a.set_xlabel("$\\|e_a\\|$ (rad)" if i == 5 else "time (s)")
         a.grid(alpha=0.3)

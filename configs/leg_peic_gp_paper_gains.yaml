@@ -64,3 +64,5 @@ excitation:
   max_iterations: 150
   normalize: true
   qdd_inputs: auto          # every channel on qdd_a (qdd_u zero weight)
+  # Held-out validation as configs/leg_peic_gp.yaml (configs/README.md, "Held-out validation").
+  validation: {block_s: 1.0, every: 5, max_error: [0.2, 0.25, 0.25], attempts: 3}

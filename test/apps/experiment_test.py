@@ -32,11 +32,15 @@ class Experiment(unittest.TestCase):
             print(r.stderr, file=sys.stderr)
         cls.rc = r.returncode
         cls.results = {}
+        cls.labels = {}
         for robot in ("furuta", "leg"):
             p = os.path.join(cls.tmp, robot, "results.json")
             if os.path.exists(p):
                 with open(p) as f:
-                    cls.results[robot] = {(x["controller"], x["nominal"]): x for x in json.load(f)["runs"]}
+                    runs = json.load(f)["runs"]
+                cls.results[robot] = {(x["controller"], x["nominal"]): x for x in runs
+                                      if x["label"] != "peic_gp_paper_gains"}
+                cls.labels[robot] = {x["label"]: x for x in runs}
 
     def test_runner_succeeded_and_wrote_everything(self):
         self.assertEqual(self.rc, 0)
@@ -65,6 +69,14 @@ class Experiment(unittest.TestCase):
         self.assertLessEqual(peic["e_abs_max"][0], 0.05)
         self.assertLessEqual(peic["e_abs_max"][1], 0.1)
         self.assertTrue(eic["diverged"])
+
+    def test_leg_has_a_run_with_the_papers_gains_under_the_same_conditions(self):
+        runs = self.labels["leg"]
+        paper, tuned = runs["peic_gp_paper_gains"], runs["peic_gp"]
+        self.assertEqual((paper["controller"], paper["nominal"]), ("peic-gp", "leg"))
+        self.assertEqual([g["k0"] for g in paper["gains"]["kp1"]], [15.0, 15.0])  # Sec. V
+        self.assertEqual([g["k0"] for g in paper["gains"]["kp2"]], [25.0])
+        self.assertEqual(paper["reference_ramp_s"], tuned["reference_ramp_s"])
 
     def test_leg_peic_has_an_ultimate_bound_fitted_and_checked_on_different_halves(self):
         b = self.results["leg"][("peic-gp", "leg")]["error_bound"]
