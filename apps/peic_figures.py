@@ -134,6 +134,14 @@ def figure_4f(ax, c, bound):
             f"{lem:.2g} with Lemma 1's GP term", transform=ax.transAxes, fontsize=6.5)
 
 
+def leg_motion(ax, c):
+    """theta_1, theta_2 with their references (dashed) and theta_3 of a leg run."""
+    for i, (name, colr) in enumerate((("\\theta_1", "tab:blue"), ("\\theta_2", "tab:orange"))):
+        ax.plot(c["t"], c[f"q{i + 1}"], color=colr, lw=0.9, label=f"${name}$")
+        ax.plot(c["t"], c[f"ref{i + 1}"], color=colr, lw=0.9, ls="--", label=f"${name}^d$")
+    ax.plot(c["t"], c["q3"], color="tab:green", lw=0.9, label="$\\theta_3$")
+
+
 def figure_4(out_dir, runs, path):
     """Fig. 4: (a) motion and (b) errors under PEIC, (c) motion under EIC, (d)/(e) p_a under PEIC/EIC, (f) error
     plane; (g)/(h) motion and errors under PEIC with the paper's gains (peic_experiment's peic_gp_paper_gains)."""
@@ -147,10 +155,7 @@ def figure_4(out_dir, runs, path):
     if peic:
         c = read_columns(os.path.join(out_dir, peic["csv"]))
         t = c["t"]
-        for i, (name, colr) in enumerate((("\\theta_1", "tab:blue"), ("\\theta_2", "tab:orange"))):
-            ax[0].plot(t, c[f"q{i + 1}"], color=colr, lw=0.9, label=f"${name}$")
-            ax[0].plot(t, c[f"ref{i + 1}"], color=colr, lw=0.9, ls="--", label=f"${name}^d$")
-        ax[0].plot(t, c["q3"], color="tab:green", lw=0.9, label="$\\theta_3$")
+        leg_motion(ax[0], c)
         ax[0].plot(t, c["bem1"], color="tab:green", lw=0.9, ls=":", label="BEM $\\hat\\theta_3^e$")
         ax[1].plot(t, c["e1"], lw=0.9, label="$e_1$")
         ax[1].plot(t, c["e2"], lw=0.9, label="$e_2$")
@@ -180,12 +185,9 @@ def figure_4(out_dir, runs, path):
         ax[4].plot(t, p2, lw=0.9, label="$p_{a2}$ (uncontrolled)")
     if paper:
         c = read_columns(os.path.join(out_dir, paper["csv"]))
-        t = c["t"]
-        for i, (name, colr) in enumerate((("\\theta_1", "tab:blue"), ("\\theta_2", "tab:orange"))):
-            ax[6].plot(t, c[f"q{i + 1}"], color=colr, lw=0.9, label=f"${name}$")
-            ax[6].plot(t, c[f"ref{i + 1}"], color=colr, lw=0.9, ls="--", label=f"${name}^d$")
-            ax[7].plot(t, c[f"e{i + 1}"], color=colr, lw=0.9, label=f"$e_{i + 1}$")
-        ax[6].plot(t, c["q3"], color="tab:green", lw=0.9, label="$\\theta_3$")
+        leg_motion(ax[6], c)
+        for i, colr in enumerate(("tab:blue", "tab:orange")):
+            ax[7].plot(c["t"], c[f"e{i + 1}"], color=colr, lw=0.9, label=f"$e_{i + 1}$")
         if paper["diverged"]:
             for a in (ax[6], ax[7]):
                 a.axvline(paper["diverge_time_s"], color="red", lw=0.8,
