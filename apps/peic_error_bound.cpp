@@ -22,6 +22,8 @@
 
 namespace {
 
+using peic::cli::json_vector;
+
 const char* kUsage =
     "usage: peic_error_bound --config CONFIG.yaml --run RUN.csv [options]\n"
     "\n"
@@ -43,12 +45,6 @@ std::vector<double> window_arg(const std::string& s, const char* option) {
   return v;
 }
 
-template <class V>
-peic::cli::Json json_vector(const V& v) {
-  peic::cli::Json j = peic::cli::Json::array();
-  for (const auto& x : v) j.push_back(x);
-  return j;
-}
 
 }  // namespace
 

@@ -15,6 +15,8 @@
 
 namespace {
 
+using peic::cli::json_vector;
+
 constexpr const char* kUsage =
     "usage: peic_model_info --urdf FILE [--mjcf FILE] [--actuated a,b --unactuated c]\n"
     "                       [--motor torque|furuta-catalog] [--q v1,v2,..] [--qd v1,v2,..] [--tolerance REL]\n"
@@ -31,12 +33,6 @@ struct Options {
   double tolerance = 0.15;
 };
 
-template <class Vec>
-peic::cli::Json json_vector(const Vec& v) {
-  peic::cli::Json j = peic::cli::Json::array();
-  for (int i = 0; i < static_cast<int>(v.size()); ++i) j.push_back(v[i]);
-  return j;
-}
 
 int run(const Options& o) {
   const peic::RigidBodyChain chain = peic::load_urdf_chain(o.urdf);

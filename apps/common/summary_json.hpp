@@ -16,6 +16,14 @@ using Json = nlohmann::ordered_json;
 /// {"count", "mean", "p50", "p99", "p999", "max"} of h; an empty histogram's statistics are null.
 Json percentiles(const rt::LatencyHistogram& h);
 
+/// A vector (Eigen or std) as a JSON array of its entries.
+template <class Vec>
+Json json_vector(const Vec& v) {
+  Json j = Json::array();
+  for (const auto& x : v) j.push_back(x);
+  return j;
+}
+
 /// Writes j (indent 2) to path.tmp and renames it to path; throws peic::FileError.
 void write_json_file(const std::string& path, const Json& j);
 

@@ -108,21 +108,10 @@ LearningData make_training_data(const RunLog& log, const DynamicsModel& nominal,
 LearningData subsample(const LearningData& d, int max_rows) {
   const Eigen::Index R = d.X.rows();
   if (max_rows <= 0 || R <= max_rows) return d;
-  LearningData s;
-  s.input_names = d.input_names;
-  s.output_names = d.output_names;
-  s.t.resize(max_rows);
-  s.X.resize(max_rows, d.X.cols());
-  s.Y.resize(max_rows, d.Y.cols());
-  s.qdd_true.resize(max_rows, d.qdd_true.cols());
-  for (int r = 0; r < max_rows; ++r) {
-    const Eigen::Index k = static_cast<Eigen::Index>(std::floor((r + 0.5) * double(R) / max_rows));
-    s.t[r] = d.t[k];
-    s.X.row(r) = d.X.row(k);
-    s.Y.row(r) = d.Y.row(k);
-    s.qdd_true.row(r) = d.qdd_true.row(k);
-  }
-  return s;
+  std::vector<int> rows(static_cast<std::size_t>(max_rows));
+  for (int r = 0; r < max_rows; ++r)
+    rows[static_cast<std::size_t>(r)] = static_cast<int>(std::floor((r + 0.5) * double(R) / max_rows));
+  return select_rows(d, rows);
 }
 
 LearningData select_rows(const LearningData& d, const std::vector<int>& rows) {
