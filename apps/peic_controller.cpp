@@ -330,7 +330,7 @@ int main(int argc, char** argv) {
     bool ended = false;  // the plant ended the run
     // The first safety events, for the results (fixed size: the loop does not allocate).
     struct SafetyEvent {
-      double t_s, reaction_ms, wake_late_ms;
+      double t_s, reaction_ms, wake_late_ms, planned_ms, age_ms;
       unsigned reason;
       std::int64_t cycles;
     };
@@ -404,6 +404,8 @@ int main(int argc, char** argv) {
             e.reason = v.reasons;
             e.reaction_ms = (mono.now_ns() - last.receive_ns) * 1e-6;
             e.wake_late_ms = c.wake_late_ns() * 1e-6;
+            e.planned_ms = (c.planned_wake_ns - last.receive_ns) * 1e-6;  // the loop's plan for this cycle
+            e.age_ms = age_ns * 1e-6;                                     // the state's age it saw
           }
         }
         if (v.reaction == Reaction::kExit) {  // one event longer than the grace period
@@ -526,7 +528,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < std::min<std::int64_t>(safe_events, kEventsKept); ++i) {
         const SafetyEvent& e = events[i];
         ev.push_back({{"t_s", e.t_s}, {"reason", peic::rt::reason_name(e.reason)}, {"reaction_ms", e.reaction_ms},
-                      {"wake_late_ms", e.wake_late_ms}, {"cycles", e.cycles}});
+                      {"wake_late_ms", e.wake_late_ms}, {"planned_ms", e.planned_ms}, {"age_ms", e.age_ms}, {"cycles", e.cycles}});
       }
       j["safety_events"] = ev;
       j["bem_failures"] = d.bem_failures;

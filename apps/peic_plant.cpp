@@ -213,9 +213,12 @@ int main(int argc, char** argv) {
     // Watchdog trips, on this process's clock: the first and the last one's time after the
     // last command (a trip at the start, before the controller's first command, is the first).
     std::int64_t watchdog_trips = 0;
+    // planned_after: the same from the check's planned time (its physics step's place on the
+    // wall-clock grid), which this program's schedule fixes and a late wake-up does not move.
     double first_trip_t = -1.0, first_trip_after_ms = -1.0, last_trip_t = -1.0, last_trip_after_ms = -1.0;
+    double last_trip_planned_after_ms = -1.0;
     std::int64_t period_now = 0;  // the period being simulated (for the trip's plant time)
-    auto watchdog = [&]() -> bool {
+    auto watchdog = [&](std::int64_t planned_ns) -> bool {
       const std::int64_t silent_ns = peic::rt::monotonic_ns() - last_cmd_ns;
       if (silent_ns > watchdog_ns) {
         if (!(status & peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT)) {
@@ -226,6 +229,7 @@ int main(int argc, char** argv) {
           }
           last_trip_t = period_now * T;
           last_trip_after_ms = silent_ns * 1e-6;
+          last_trip_planned_after_ms = (planned_ns - last_cmd_ns) * 1e-6;
         }
         u.setZero();
         status |= peic::lcmt_robot_state::STATUS_WATCHDOG_ZERO_INPUT;
@@ -281,7 +285,7 @@ int main(int argc, char** argv) {
           std::this_thread::sleep_for(std::chrono::microseconds(10));
         }
         if (!answered) {
-          if (watchdog()) ++watchdog_periods;
+          if (watchdog(peic::rt::monotonic_ns())) ++watchdog_periods;
           if (peic::rt::monotonic_ns() - last_cmd_ns > static_cast<std::int64_t>(silence_s * 1e9)) {
             std::fprintf(stderr, "peic_plant: controller silent for %.1f s at t = %.3f s: stopping\n", silence_s, k * T);
             exit_code = 3;
@@ -297,7 +301,7 @@ int main(int argc, char** argv) {
         // a host stall (above) pauses the grid, by whole periods.
         bool zeroed = false;
         peic::sim::step_period(plant, substeps, [&](int j) -> const Eigen::VectorXd& {
-          const std::int64_t target = t_start_ns + (k * substeps + j + 1) * substep_ns;
+          std::int64_t target = t_start_ns + (k * substeps + j + 1) * substep_ns;
           if (peic::rt::monotonic_ns() < target) peic::rt::sleep_until_ns(target);
           const std::int64_t late_ns = peic::rt::monotonic_ns() - target;
           lateness.record(late_ns * 1e-3);
@@ -319,12 +323,13 @@ int main(int argc, char** argv) {
               t_start_ns += pause_ns;
               last_cmd_ns += pause_ns;
               paused_ns += pause_ns;
-              peic::rt::sleep_until_ns(target + pause_ns);
+              target += pause_ns;
+              peic::rt::sleep_until_ns(target);
             }
           }
           in_stall = stalled && !pause_on_stall;
           take_command(k);
-          zeroed |= watchdog();
+          zeroed |= watchdog(target);
           return u;
         });
         if (zeroed) ++watchdog_periods;
@@ -376,7 +381,9 @@ int main(int argc, char** argv) {
       if (watchdog_trips > 0)
       {
         j["watchdog"]["first_trip"] = {{"t_s", first_trip_t}, {"after_last_command_ms", first_trip_after_ms}};
-        j["watchdog"]["last_trip"] = {{"t_s", last_trip_t}, {"after_last_command_ms", last_trip_after_ms}};
+        j["watchdog"]["last_trip"] = {{"t_s", last_trip_t},
+                                      {"after_last_command_ms", last_trip_after_ms},
+                                      {"planned_after_last_command_ms", last_trip_planned_after_ms}};
       }
       j["commands"] = {{"malformed", c.malformed.load()},     {"non_finite", c.non_finite.load()},
                        {"other_sender", c.other_sender.load()}, {"out_of_order", c.out_of_order.load()},
