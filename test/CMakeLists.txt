@@ -27,6 +27,7 @@ function(peic_test_area area label)
   endif()
 endfunction()
 
+peic_test_area(core unit)
 peic_test_area(gp unit)
 peic_test_area(rt unit)
 if(PEIC_BUILD_APPS)

@@ -102,9 +102,11 @@ control::ControllerSetup load_checked(const std::string& path) {
   c.gains.kd2 = read_gains(r, r.need(g, "controller.gains", "kd2"), "controller.gains.kd2", m);
 
   // The physical model's URDF; the MJCF beside it is the plant's (sim/plant_setup.hpp).
-  const YAML::Node plant = r.need(root, "", "plant");
-  r.check_keys(plant, "plant", {"urdf", "mjcf"});
-  c.urdf = r.str(r.need(plant, "plant", "urdf"), "plant.urdf");
+  // A robot file gives both (its urdf and mjcf); the experiment's `plant` may replace either.
+  const RobotDescription& d = run.description;
+  const YAML::Node plant = d.source.empty() ? r.need(root, "", "plant") : root["plant"];
+  if (plant) r.check_keys(plant, "plant", {"urdf", "mjcf"});
+  c.urdf = plant && (plant["urdf"] || d.source.empty()) ? r.str(r.need(plant, "plant", "urdf"), "plant.urdf") : d.urdf;
 
   c.trajectory = control::Trajectory(peic::detail::read_sines_list(r, r.need(root, "", "trajectory"), "trajectory"));
   if (c.trajectory.size() != n) r.fail("trajectory", "expected n = " + std::to_string(n) + " coordinates");

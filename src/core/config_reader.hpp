@@ -36,6 +36,17 @@ class ConfigReader {
     }
   }
 
+  /// Parses the file; `what` names it in the errors ("the experiment config", "the robot file").
+  YAML::Node load(const std::string& what) const {
+    try {
+      return YAML::LoadFile(path_);
+    } catch (const YAML::BadFile&) {
+      throw FileError(path_, "cannot open " + what);
+    } catch (const YAML::Exception& e) {
+      throw FileError(path_, std::string("YAML syntax: ") + e.what());
+    }
+  }
+
   static std::string join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
 
   YAML::Node need(const YAML::Node& n, const std::string& where, const std::string& key) const {

@@ -7,31 +7,39 @@ namespace peic {
 namespace detail {
 
 std::pair<YAML::Node, RunSettings> open_experiment_file(const ConfigReader& r) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(r.path());
-  } catch (const YAML::BadFile&) {
-    throw FileError(r.path(), "cannot open the experiment config");
-  } catch (const YAML::Exception& e) {
-    throw FileError(r.path(), std::string("YAML syntax: ") + e.what());
-  }
+  const YAML::Node root = r.load("the experiment config");
   r.check_keys(root, "", experiment_top_level_keys());
   RunSettings s;
   s.path = r.path();
   s.name = r.str(r.need(root, "", "name"), "name");
   s.robot = r.str(r.need(root, "", "robot"), "robot");
-  try {
-    s.description = robot_description(s.robot);
-  } catch (const Error&) {
-    r.fail("robot", "expected " + known_robots() + ", got '" + s.robot + "'");
+  if (is_robot_file(s.robot)) {
+    // A robot file, relative to this file's directory (the robot's files travel together).
+    const auto slash = r.path().find_last_of('/');
+    const std::string dir = slash == std::string::npos ? "." : r.path().substr(0, slash == 0 ? 1 : slash);
+    const std::string file = s.robot[0] == '/' ? s.robot : dir + "/" + s.robot;
+    s.description = load_robot_file(file);  // its own errors name it
+  } else {
+    try {
+      s.description = robot_description(s.robot);
+    } catch (const Error&) {
+      r.fail("robot", "expected " + known_robots() + " or a robot file (*.yaml), got '" + s.robot + "'");
+    }
   }
-  s.n = s.description.num_actuated;
-  s.m = s.description.dof() - s.n;
+  const RobotDescription& d = s.description;
+  s.n = d.num_actuated;
+  s.m = d.dof() - s.n;
   s.rate_hz = r.num(r.need(root, "", "rate_hz"), "rate_hz");
   if (!(s.rate_hz > 0)) r.fail("rate_hz", "must be positive");
   s.duration_s = r.num(r.need(root, "", "duration_s"), "duration_s");
-  s.balance_loss_limit = r.num(r.need(root, "", "balance_loss_limit"), "balance_loss_limit");
-  s.input_limits = r.numbers(r.need(root, "", "input_limits"), "input_limits");
+  // A robot file gives the balance limit and the input limits; the experiment may override them.
+  s.balance_loss_limit = root["balance_loss_limit"] || d.balance_loss_limit <= 0
+                             ? r.num(r.need(root, "", "balance_loss_limit"), "balance_loss_limit")
+                             : d.balance_loss_limit;
+  if (!(s.balance_loss_limit > 0)) r.fail("balance_loss_limit", "must be positive");
+  s.input_limits = root["input_limits"] || d.input_limits.empty()
+                       ? r.numbers(r.need(root, "", "input_limits"), "input_limits")
+                       : d.input_limits;
   if (int(s.input_limits.size()) != s.n) r.fail("input_limits", "expected n = " + std::to_string(s.n) + " entries");
   for (double v : s.input_limits)
     if (!(v > 0)) r.fail("input_limits", "entries must be positive");

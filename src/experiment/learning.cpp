@@ -181,7 +181,13 @@ HoldoutSplit holdout_split(const Eigen::VectorXd& t, double block_s, int every, 
 std::unique_ptr<DynamicsModel> nominal_model_of(const ExperimentConfig& cfg) {
   if (cfg.controller.model == ControllerModelKind::kPhysical || cfg.controller.nominal.empty())
     throw FileError(cfg.run().path, "controller.nominal: learning needs a nominal model (controller.model: gp or nominal)");
-  return make_nominal_model(cfg.controller.nominal);
+  try {
+    return make_nominal_model(cfg.controller.nominal, cfg.run().description);
+  } catch (const FileError&) {
+    throw;
+  } catch (const Error& e) {
+    throw FileError(cfg.run().path, std::string("controller.nominal: ") + e.what());
+  }
 }
 
 gp::FitOptions fit_options(const ExperimentConfig& cfg, std::uint64_t seed) {
@@ -328,8 +334,12 @@ RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double
   // closed_loop: the stabilizer's controller on this experiment's plant and sensors
   const std::string stab_path = resolve_data_path(repo_root, x.stabilizer);
   ExperimentConfig stab = load_experiment_config(stab_path);
-  if (stab.run().robot != cfg.run().robot)
-    throw FileError(cfg.run().path, "excitation.stabilizer: " + stab_path + " is for robot " + stab.run().robot + ", not " + cfg.run().robot);
+  // The same robot: the same built-in name, or robot files of the same name (two paths may name one file).
+  const RobotDescription &a = stab.run().description, &b = cfg.run().description;
+  if (a.robot != b.robot || a.source.empty() != b.source.empty())
+    throw FileError(cfg.run().path, "excitation.stabilizer: " + stab_path + " is for robot " + a.robot +
+                                        (a.source.empty() ? "" : " (" + a.source + ")") + ", not " + b.robot +
+                                        (b.source.empty() ? "" : " (" + b.source + ")"));
   if (stab.controller.model == ControllerModelKind::kGp)
     throw FileError(cfg.run().path, "excitation.stabilizer: the stabilizing controller must not itself need a GP model");
   if (std::abs(stab.run().rate_hz - cfg.run().rate_hz) > 1e-9)

@@ -37,6 +37,8 @@ double MujocoPlant::input_limit(int i) const {
   return std::min(-model_->actuator_ctrlrange[2 * a], model_->actuator_ctrlrange[2 * a + 1]);
 }
 
+bool MujocoPlant::prismatic(int i) const { return model_->jnt_type[joint_id_[i]] == mjJNT_SLIDE; }
+
 bool MujocoPlant::joint_range(int i, double& lo, double& hi) const {
   const int j = joint_id_[i];
   if (!model_->jnt_limited[j]) return false;

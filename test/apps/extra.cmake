@@ -68,3 +68,17 @@ add_test(NAME apps.closed_loop_rejects_input_delay_beyond_the_period
 set_tests_properties(apps.closed_loop_rejects_input_delay_beyond_the_period PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "input_delay_substeps 9 is not in \\[0, 5\\]")
 include(${CMAKE_CURRENT_SOURCE_DIR}/apps/cli.cmake)
+
+# Robots described as data (test/data/robots/): the programs run them unchanged.
+foreach(t cartpole_physical_eic_tracks_and_balances_20s pendubot_physical_eic_tracks_and_balances_20s
+          cartpole_gp_eic_beats_the_physical_model pendubot_gp_eic_beats_the_physical_model
+          no_source_file_names_the_test_robots)
+  add_test(NAME robots.${t}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/robots_test.py
+            --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} RobotAsData.test_${t})
+  if(t MATCHES "^no_source")
+    set_tests_properties(robots.${t} PROPERTIES LABELS unit TIMEOUT 60)
+  else()
+    set_tests_properties(robots.${t} PROPERTIES LABELS "stability;integration" TIMEOUT 900)
+  endif()
+endforeach()

@@ -65,6 +65,14 @@ TEST(MujocoCrossCheck, LegRigidBodyMatchesMujoco) { expect_rigid_body_matches_mu
 // Prismatic joints: MuJoCo imports a URDF prismatic joint as a slide joint.
 TEST(MujocoCrossCheck, CartPoleRigidBodyMatchesMujoco) { expect_rigid_body_matches_mujoco(test::cartpole_urdf(), 200); }
 
+TEST(MujocoCrossCheck, PendubotRigidBodyMatchesMujoco) { expect_rigid_body_matches_mujoco(test::pendubot_urdf(), 200); }
+
+// The rough nominal models of the robot files are rigid-body models too.
+TEST(MujocoCrossCheck, RoughNominalUrdfsMatchMujoco) {
+  expect_rigid_body_matches_mujoco(test::robot_data("cartpole/cartpole_rough.urdf"), 100);
+  expect_rigid_body_matches_mujoco(test::robot_data("pendubot/pendubot_rough.urdf"), 100);
+}
+
 TEST(MujocoCrossCheck, MixedRevolutePrismaticChainMatchesMujoco) {
   expect_rigid_body_matches_mujoco(test::mixed_chain_urdf(), 200);
 }

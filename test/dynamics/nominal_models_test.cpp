@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "peic/core/error.hpp"
 #include "peic/dynamics/nominal_models.hpp"
 
 namespace peic {
@@ -87,6 +88,44 @@ TEST(NominalModels, LegAtZeroAndAtARandomState) {
   EXPECT_NEAR(H(0), 0.0, 1e-15);
   EXPECT_NEAR(H(1), 0.2 * 0.921060994, 1e-9);
   EXPECT_NEAR(H(2), 0.1 * -0.295520207, 1e-9);
+}
+
+// Nominal models as data (a robot file's nominal_models): a rough URDF's rigid-body model, and a
+// constant D with the rough URDF's gravity (H = G(q), independent of qd), through double and Jets.
+TEST(NominalModels, FromARobotFile) {
+  const RobotDescription robot = load_robot_file(PEIC_SOURCE_DIR "/test/data/robots/cartpole/robot.yaml");
+  const auto rough = make_nominal_model("rough", robot);
+  const auto constant = make_nominal_model("constant", robot);
+  EXPECT_EQ(rough->name(), "cartpole-rough");
+  EXPECT_EQ(constant->name(), "cartpole-constant");
+  VecNd q(2), qd(2), zero = VecNd::Zero(2);
+  q << 0.1, 0.2;
+  qd << 0.5, -1.0;
+  MatNd D;
+  VecNd H, G;
+  constant->mass(q, D);
+  EXPECT_DOUBLE_EQ(D(0, 0), 1.2);
+  EXPECT_DOUBLE_EQ(D(1, 0), 0.05);
+  EXPECT_DOUBLE_EQ(D(1, 1), 0.0167);
+  constant->bias(q, qd, H);
+  rough->bias(q, zero, G);  // the rough model's gravity
+  EXPECT_NEAR((H - G).norm(), 0.0, 1e-15);
+  EXPECT_NEAR(H[1], -0.2 * 9.81 * 0.25 * std::sin(0.2), 1e-12);  // the rough pole: m g l sin q2, falling forward
+  // Jets carry the derivative of the gravity term
+  VecN<Jet1> qj(2), qdj(2);
+  qj << Jet1(0.1), Jet1(0.2, 0);
+  qdj << Jet1(0.5), Jet1(-1.0);
+  VecN<Jet1> Hj(2);
+  constant->bias(qj, qdj, Hj);
+  EXPECT_NEAR(Hj[1].v[0], -0.2 * 9.81 * 0.25 * std::cos(0.2), 1e-12);
+  // a name the robot file does not have, listing those it has
+  try {
+    make_nominal_model("furuta_n1x", robot);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("constant, rough"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ConstantInertiaModel(Eigen::MatrixXd::Identity(2, 2) * -1.0, 1, nullptr, "x"), Error);
 }
 
 }  // namespace

@@ -19,6 +19,8 @@ inline std::string robot_data(const std::string& relative) {
   return std::string(PEIC_SOURCE_DIR) + "/test/data/robots/" + relative;
 }
 inline std::string cartpole_urdf() { return robot_data("cartpole/cartpole.urdf"); }
+/// Planar two-link arm, actuated shoulder, unactuated elbow, gravity in the plane.
+inline std::string pendubot_urdf() { return robot_data("pendubot/pendubot.urdf"); }
 /// Revolute and prismatic joints on tilted axes in rotated frames, full inertia tensors.
 inline std::string mixed_chain_urdf() { return robot_data("mixed_chain.urdf"); }
 

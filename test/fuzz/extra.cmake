@@ -8,6 +8,7 @@ set(_fuzz_libs_csv peic::peic)
 set(_fuzz_libs_config peic::experiment)  # all three parts of the file
 set(_fuzz_libs_lcm peic::lcm)
 set(_fuzz_libs_urdf peic::peic)
+set(_fuzz_libs_robot peic::peic)
 set(_fuzz_libs_mjcf peic::sim)
 file(STRINGS ${_fuzz_dir}/seeds.txt _fuzz_lines REGEX "^[a-z]")
 set(_fuzz_all)

@@ -179,6 +179,26 @@ TEST(MjcfModel, CartPoleSlideJointMatchesTheUrdfAndMoves) {
   EXPECT_LT(plant.q()[1], 0.0);
 }
 
+// The Pendubot's MJCF (test/data/robots/pendubot): the URDF's joints and links, its deliberate
+// parameter errors at most 15 %, and gravity in the plane of motion: the arm held out
+// horizontally needs the torque of both links' weights at the shoulder.
+TEST(MjcfModel, PendubotMatchesItsUrdfAndFallsInItsPlane) {
+  const std::string dir = std::string(PEIC_SOURCE_DIR) + "/test/data/robots/pendubot/";
+  const RigidBodyChain chain = load_urdf_chain(dir + "pendubot.urdf");
+  MjModelPtr m = load_mjcf(dir + "pendubot.xml");
+  const std::vector<std::string> problems = compare_with_urdf(*m, chain, 0.15);
+  EXPECT_TRUE(problems.empty()) << problems.front();
+  EXPECT_FALSE(compare_with_urdf(*m, chain, 0.05).empty());  // the documented +10 % masses
+  MujocoPlant plant(dir + "pendubot.xml", {"shoulder", "elbow"}, 1);
+  EXPECT_DOUBLE_EQ(plant.input_limit(0), 4.0);
+  EXPECT_FALSE(plant.prismatic(0));
+  MjDataPtr d = make_data(*m);
+  d->qpos[0] = M_PI / 2;  // both links horizontal
+  mj_forward(m.get(), d.get());
+  const double weight_torque = 9.81 * (0.44 * 0.14 + 0.165 * (0.25 + 0.19));
+  EXPECT_NEAR(std::abs(d->qfrc_bias[0]), weight_torque, 1e-9);
+}
+
 TEST_F(TempDir, AHingeWhereTheUrdfHasAPrismaticJointIsRefused) {
   const std::string dir = std::string(PEIC_SOURCE_DIR) + "/test/data/robots/cartpole/";
   const RigidBodyChain chain = load_urdf_chain(dir + "cartpole.urdf");

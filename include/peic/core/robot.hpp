@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -50,7 +51,19 @@ inline DriveParameters furuta_catalog_drive() {
   return d;
 }
 
+/// A nominal model given as data (a robot file's `nominal_models`): either the
+/// rigid-body model of a rough URDF (with the robot's drives), or a constant
+/// inertia matrix D (model coordinates) with H = 0 or H = the gravity of a
+/// rough URDF. Paths are absolute.
+struct NominalModelSpec {
+  std::string urdf;          ///< a rough URDF: its rigid-body model is the nominal model
+  Eigen::MatrixXd inertia;   ///< else: constant D, N x N, symmetric positive definite
+  std::string gravity_urdf;  ///< with `inertia`: H(q) = G(q) of this URDF (empty: H = 0)
+};
+
 /// Joint names (model order, actuated first), drives and model coordinates of a robot.
+/// A robot file (load_robot_file) gives the rest too; a built-in robot leaves
+/// those fields empty and the experiment file gives them.
 struct RobotDescription {
   std::string robot;
   std::vector<std::string> joints;
@@ -58,6 +71,17 @@ struct RobotDescription {
   std::vector<DriveParameters> drives;  ///< for the physical model (empty: torque input)
   Eigen::MatrixXd joint_from_model;     ///< J, N x N (furuta: I; leg: theta3 absolute, top joint = q3 - q2)
   Eigen::MatrixXd model_from_joint;     ///< J^-1
+
+  std::string source;                 ///< the robot file (empty: built in)
+  std::string urdf, mjcf;             ///< physical model and plant, absolute paths (empty: built in)
+  std::vector<double> input_limits;   ///< n entries (empty: built in)
+  /// Encoder quantization step per joint (joint order as `joints`): 2 pi / counts per
+  /// revolution, or 1 / counts per metre for a prismatic joint; 0 = none (empty: built in).
+  std::vector<double> encoder_resolution;
+  std::vector<bool> prismatic;        ///< per joint: the robot file's encoder is linear (counts per metre)
+  double velocity_cutoff_hz = 0.0;    ///< derivative filter of the velocity estimates (0: built in)
+  double balance_loss_limit = 0.0;    ///< |q_u| beyond this ends a run as "fell" (0: built in)
+  std::map<std::string, NominalModelSpec> nominal_models;  ///< by name (controller.nominal)
 
   int dof() const { return static_cast<int>(joints.size()); }
   /// q = J^-1 theta; the same for velocities (J is constant).
@@ -82,5 +106,15 @@ struct RobotDescription {
 RobotDescription robot_description(const std::string& robot);
 /// The robots robot_description() knows, for error messages: "furuta or leg".
 std::string known_robots();
+
+/// Reads a robot file (schema: docs/new-robot.md): joints in model order (actuated
+/// first), drives, input limits, coordinate map, encoders, velocity filter, balance
+/// limit, URDF and MJCF, nominal models; relative paths from the file's directory.
+/// Strict: throws peic::FileError("<path>: <key path>: <what>").
+RobotDescription load_robot_file(const std::string& path);
+
+/// True if an experiment file's `robot:` value names a robot file rather than a
+/// built-in robot (it ends in .yaml or .yml).
+bool is_robot_file(const std::string& robot);
 
 }  // namespace peic

@@ -13,7 +13,9 @@
 #include <memory>
 #include <string>
 
+#include "peic/core/robot.hpp"
 #include "peic/dynamics/model.hpp"
+#include "peic/dynamics/physical_model.hpp"
 
 namespace peic {
 
@@ -98,8 +100,56 @@ class NominalLeg : public DynamicsModelImpl<NominalLeg> {
   }
 };
 
+/// A nominal model with a constant inertia matrix, D(q) = D0, and either no
+/// nonlinear term (H = 0) or the gravity of a rough rigid-body model,
+/// H(q, qd) = G(q) (that model's H at qd = 0). The roughest nominal model a
+/// user can write down from a few measured numbers.
+class ConstantInertiaModel : public DynamicsModelImpl<ConstantInertiaModel> {
+ public:
+  /// D0: dof x dof, symmetric positive definite, in the model's units (input units
+  /// for a voltage drive, like the paper's nominal models). gravity: dof and
+  /// num_actuated equal, or null for H = 0. Throws peic::Error on a bad D0.
+  ConstantInertiaModel(const Eigen::MatrixXd& D0, int num_actuated, std::unique_ptr<PhysicalModel> gravity,
+                       std::string name);
+
+  int dof() const override { return static_cast<int>(D0_.rows()); }
+  int num_actuated() const override { return num_actuated_; }
+  std::string name() const override { return name_; }
+
+  template <class T>
+  void massT(const VecN<T>& /*q*/, MatN<T>& D) const {
+    const int n = dof();
+    D.resize(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) D(i, j) = T(D0_(i, j));
+  }
+  template <class T>
+  void biasT(const VecN<T>& q, const VecN<T>& /*qd*/, VecN<T>& H) const {
+    const int n = dof();
+    if (!gravity_) {
+      H.setConstant(n, T(0.0));
+      return;
+    }
+    VecN<T> rest(n);
+    rest.setConstant(n, T(0.0));
+    gravity_->biasT<T>(q, rest, H);
+  }
+
+ private:
+  MatNd D0_;
+  int num_actuated_;
+  std::unique_ptr<PhysicalModel> gravity_;
+  std::string name_;
+};
+
 /// The paper's nominal model by name: "furuta_n1", "furuta_n2", "leg_nominal";
 /// throws peic::Error naming the known ones for any other name.
 std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name);
+
+/// A nominal model for a robot: one of its robot file's `nominal_models` (a rough
+/// URDF's rigid-body model with the robot's drives and coordinate map, or a
+/// constant D with H = 0 or a rough URDF's gravity), else a built-in one by name.
+/// Throws peic::Error / peic::FileError naming the models it knows.
+std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name, const RobotDescription& robot);
 
 }  // namespace peic

@@ -28,6 +28,8 @@ class MujocoPlant {
   /// Actuator control range of input i (MuJoCo clamps ctrl to it).
   double input_limit(int i) const;
 
+  /// True if coordinate i is a slide joint (metres), false for a hinge (radians).
+  bool prismatic(int i) const;
   /// The MJCF range of coordinate i; false if the joint is not limited.
   bool joint_range(int i, double& lo, double& hi) const;
 

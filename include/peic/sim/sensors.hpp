@@ -1,7 +1,8 @@
 // Sensor model between the plant and a controller: what a real robot gets.
 //  * encoder quantization: q_meas = round((q + noise) / delta) delta,
-//    delta = 2 pi / counts_per_rev (Furuta: 4096 counts/rev, Quanser; the
-//    leg's configs: 16384, a 14-bit encoder); counts 0 = not quantized;
+//    delta = 2 pi / counts per revolution (Furuta: 4096 counts/rev, Quanser;
+//    the leg's configs: 16384, a 14-bit encoder) or 1 / counts per metre (a
+//    prismatic joint's linear encoder); delta 0 = not quantized;
 //  * velocity: a filtered difference of the quantized angles, the discrete
 //    form of Quanser's derivative filter w s / (s + w), w = 2 pi f_c:
 //      v_k = a v_{k-1} + (1 - a)(q_k - q_{k-1}) / dt,  a = exp(-w dt);
@@ -21,7 +22,7 @@
 namespace peic::sim {
 
 struct SensorOptions {
-  std::vector<double> counts_per_rev;  ///< one per coordinate; 0 = no quantization
+  std::vector<double> resolution;      ///< quantization step delta per coordinate [rad or m]; 0 = none
   double velocity_cutoff_hz = 50.0;    ///< derivative filter cutoff f_c
   double noise_std = 0.0;              ///< angle noise before quantization [rad]
   std::uint64_t seed = 1;
@@ -32,7 +33,9 @@ class SensorModel {
  public:
   explicit SensorModel(SensorOptions opt) : opt_(std::move(opt)), rng_(opt_.seed) {
     if (opt_.dt <= 0 || opt_.velocity_cutoff_hz <= 0) throw std::invalid_argument("SensorModel: dt and cutoff must be > 0");
-    n_ = static_cast<int>(opt_.counts_per_rev.size());
+    n_ = static_cast<int>(opt_.resolution.size());
+    for (double d : opt_.resolution)
+      if (!(d >= 0) || !std::isfinite(d)) throw std::invalid_argument("SensorModel: resolutions must be finite and >= 0");
     alpha_ = std::exp(-2.0 * M_PI * opt_.velocity_cutoff_hz * opt_.dt);
     q_prev_.setZero(n_);
     v_.setZero(n_);
@@ -61,8 +64,8 @@ class SensorModel {
     }
   }
 
-  /// Quantization step of coordinate i [rad] (0 if not quantized).
-  double resolution(int i) const { return opt_.counts_per_rev[i] > 0 ? 2.0 * M_PI / opt_.counts_per_rev[i] : 0.0; }
+  /// Quantization step of coordinate i [rad or m] (0 if not quantized).
+  double resolution(int i) const { return opt_.resolution[i]; }
 
  private:
   double measure_angle(int i, double q) {
