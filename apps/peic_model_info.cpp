@@ -9,6 +9,7 @@
 #include "common/cli.hpp"
 #include "common/summary_json.hpp"
 #include "peic/core/error.hpp"
+#include "peic/dynamics/nominal_models.hpp"
 #include "peic/dynamics/physical_model.hpp"
 #include "peic/dynamics/urdf_loader.hpp"
 #include "peic/sim/mjcf_model.hpp"
@@ -20,8 +21,11 @@ using peic::cli::json_vector;
 constexpr const char* kUsage =
     "usage: peic_model_info --urdf FILE [--mjcf FILE] [--actuated a,b --unactuated c]\n"
     "                       [--motor torque|furuta-catalog] [--q v1,v2,..] [--qd v1,v2,..] [--tolerance REL]\n"
+    "       peic_model_info --robot ROBOT.yaml [--q ..] [--qd ..] [--tolerance REL]\n"
     "Prints a JSON summary of the URDF model: its joints and bodies, and the physical model's D(q) and\n"
-    "H(q, qd) (eq. (1), actuated coordinates first) at q (default 0) and qd (default 0).";
+    "H(q, qd) (eq. (1), actuated coordinates first) at q (default 0) and qd (default 0). With a robot\n"
+    "file: its joints, drives and coordinate map (q in model coordinates), its MJCF checked against\n"
+    "the URDF, and D, H of each of its nominal models at the same state.";
 constexpr const char* kFooter = "Exit status: 0 ok, 1 file or model error, 2 usage error.";
 
 struct UsageError {
@@ -29,15 +33,24 @@ struct UsageError {
 };
 
 struct Options {
-  std::string urdf, mjcf, motor = "torque", actuated, unactuated, q, qd;
+  std::string urdf, mjcf, robot, motor = "torque", actuated, unactuated, q, qd;
   double tolerance = 0.15;
 };
 
 
-int run(const Options& o) {
+int run(Options o) {
+  peic::RobotDescription robot;
+  if (!o.robot.empty()) {  // a robot file: its URDF, MJCF, joints, drives and map
+    robot = peic::load_robot_file(o.robot);
+    o.urdf = robot.urdf;
+    if (o.mjcf.empty()) o.mjcf = robot.mjcf;
+  }
   const peic::RigidBodyChain chain = peic::load_urdf_chain(o.urdf);
   std::vector<std::string> actuated, unactuated;
-  if (!o.actuated.empty()) {
+  if (!o.robot.empty()) {
+    actuated.assign(robot.joints.begin(), robot.joints.begin() + robot.num_actuated);
+    unactuated.assign(robot.joints.begin() + robot.num_actuated, robot.joints.end());
+  } else if (!o.actuated.empty()) {
     actuated = peic::cli::split_names(o.actuated);
     unactuated = peic::cli::split_names(o.unactuated);
   }
@@ -45,10 +58,12 @@ int run(const Options& o) {
     for (int i = 0; i + 1 < chain.dof(); ++i) actuated.push_back(chain.body(i).joint_name);
     unactuated.push_back(chain.body(chain.dof() - 1).joint_name);
   }
-  std::vector<peic::DriveParameters> drives;
+  std::vector<peic::DriveParameters> drives = robot.drives;
   if (o.motor == "furuta-catalog") drives.assign(actuated.size(), peic::furuta_catalog_drive());
+  const bool voltage = !drives.empty() && drives.front().gain != 1.0;
   const peic::PhysicalModel model(chain, actuated, unactuated, drives,
-                                  chain.robot_name() + (o.motor == "torque" ? "-physical" : "-physical-voltage"));
+                                  chain.robot_name() + (voltage ? "-physical-voltage" : "-physical"),
+                                  robot.joint_from_model);
   const int n = model.dof();
   peic::VecNd q = peic::VecNd::Zero(n), qd = peic::VecNd::Zero(n);
   auto values = [n](const std::string& option, const std::string& list, peic::VecNd& out) {
@@ -93,7 +108,26 @@ int run(const Options& o) {
   out["model"] = {{"name", model.name()},
                   {"actuated", actuated},
                   {"unactuated", unactuated},
-                  {"input", o.motor == "torque" ? "torque [N m]" : "motor voltage [V]"}};
+                  {"input", voltage ? "motor voltage [V]" : "torque [N m] (force [N] on a prismatic joint)"}};
+  if (!o.robot.empty()) {
+    out["robot_file"] = o.robot;
+    Json J = Json::array();
+    for (int i = 0; i < n; ++i) J.push_back(json_vector(peic::VecNd(robot.joint_from_model.row(i).transpose())));
+    out["model"]["joint_from_model"] = J;
+    out["model"]["input_limits"] = robot.input_limits;
+    Json nominal = Json::object();
+    for (const auto& kv : robot.nominal_models) {
+      const auto nm = peic::make_nominal_model(kv.first, robot);
+      peic::MatNd Dn;
+      peic::VecNd Hn;
+      nm->mass(q, Dn);
+      nm->bias(q, qd, Hn);
+      Json rows = Json::array();
+      for (int i = 0; i < n; ++i) rows.push_back(json_vector(peic::VecNd(Dn.row(i).transpose())));
+      nominal[kv.first] = {{"name", nm->name()}, {"D", rows}, {"H", json_vector(Hn)}};
+    }
+    out["nominal_models"] = nominal;
+  }
   out["q"] = json_vector(q);
   out["qd"] = json_vector(qd);
   Json d = Json::array();
@@ -110,7 +144,10 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   peic::cli::App app("peic_model_info", kUsage, kFooter);
   Options o;
-  app.add_option("--urdf", o.urdf, "robot description (required)")->required()->option_text("FILE");
+  CLI::Option* urdf = app.add_option("--urdf", o.urdf, "robot description (or --robot)")->option_text("FILE");
+  CLI::Option* robot = app.add_option("--robot", o.robot, "a robot file (docs/new-robot.md) instead of --urdf")
+                           ->option_text("FILE");
+  urdf->excludes(robot);
   app.add_option("--mjcf", o.mjcf, "MuJoCo plant: check it agrees with the URDF (names, axes, masses, lengths)")
       ->option_text("FILE");
   CLI::Option* act = app.add_option("--actuated", o.actuated,
@@ -122,11 +159,13 @@ int main(int argc, char** argv) {
                            ->check(peic::cli::name_list());
   act->needs(unact);
   unact->needs(act);
-  app.add_option("--motor", o.motor,
+  act->excludes(robot);
+  CLI::Option* motor = app.add_option("--motor", o.motor,
                  "torque (default: u is joint torque) or furuta-catalog (u is the SRV02\n"
                  "motor voltage; D, H in voltage units)")
       ->option_text("KIND")
       ->check(peic::cli::one_of({"torque", "furuta-catalog"}));
+  motor->excludes(robot);
   app.add_option("--q", o.q, "configuration in model order")->option_text("LIST")->check(peic::cli::number_list());
   app.add_option("--qd", o.qd, "velocity in model order")->option_text("LIST")->check(peic::cli::number_list());
   app.add_option("--tolerance", o.tolerance, "relative tolerance of the URDF/MJCF check (default 0.15)")
@@ -134,6 +173,7 @@ int main(int argc, char** argv) {
       ->check(peic::cli::positive());
   app.parse_or_exit(argc, argv);
   try {
+    if (o.urdf.empty() && o.robot.empty()) throw UsageError{"give --urdf FILE or --robot FILE"};
     return run(o);
   } catch (const UsageError& e) {
     app.fail(e.what);

@@ -75,12 +75,30 @@ TEST(ModelInfo, CartPoleWithAPrismaticJoint) {
   EXPECT_NEAR(j.at("D").at(0).at(0).get<double>(), 0.95, 1e-12) << r.out;
 }
 
+// A robot file: its joints, map and drives, its MJCF checked, and its nominal models at the same state.
+TEST(ModelInfo, PendubotFromItsRobotFile) {
+  const std::string dir = std::string(PEIC_SOURCE_DIR) + "/test/data/robots/pendubot/";
+  const Result r = run("--robot " + dir + "robot.yaml --q 0.1,0.05");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("model").at("actuated"), nlohmann::json::array({"shoulder"})) << r.out;
+  EXPECT_EQ(j.at("model").at("joint_from_model").at(1), nlohmann::json::array({-1.0, 1.0})) << r.out;
+  EXPECT_EQ(j.at("mjcf").at("matches_urdf"), true) << r.out;
+  EXPECT_EQ(j.at("nominal_models").at("rough").at("name"), "pendubot-rough") << r.out;
+  // q2 is link 2's absolute angle: D22 is link 2's inertia about the elbow, whatever the shoulder
+  EXPECT_NEAR(j.at("D").at(1).at(1).get<double>(), 0.002 + 0.15 * 0.2 * 0.2, 1e-12) << r.out;
+  // the rough model: 0.2 kg at 0.2 m, I = 0.002
+  EXPECT_NEAR(j.at("nominal_models").at("rough").at("D").at(1).at(1).get<double>(), 0.002 + 0.2 * 0.2 * 0.2, 1e-12);
+}
+
 TEST(ModelInfo, UsageErrorsExitWithTwoAndOneLine) {
   for (const std::string& args : {std::string(""), std::string("--bogus 1"), std::string("--urdf"),
                                  "--urdf " + kModels + "leg/leg.urdf --q 1,x",
                                  "--urdf " + kModels + "leg/leg.urdf --q 1,2",
                                  "--urdf " + kModels + "leg/leg.urdf --motor diesel",
-                                 "--urdf " + kModels + "leg/leg.urdf --actuated yaw,hip"}) {
+                                 "--urdf " + kModels + "leg/leg.urdf --actuated yaw,hip",
+                                 "--urdf " + kModels + "leg/leg.urdf --robot x.yaml",
+                                 std::string("--robot x.yaml --motor furuta-catalog")}) {
     const Result r = run(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_EQ(count_lines(r.err), 1) << args << ": " << r.err;
