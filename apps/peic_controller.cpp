@@ -492,6 +492,16 @@ int main(int argc, char** argv) {
       j["trigger"] = trigger;
       j["rate_hz"] = cfg.run.rate_hz;
       j["robot"] = cfg.run.robot;
+      {  // what the figures need to label a run of any robot: joints, units, input limits
+        const peic::RobotDescription& rd = cfg.run.description;
+        std::vector<std::string> units;
+        for (int i = 0; i < rd.dof(); ++i)
+          units.push_back(i < static_cast<int>(rd.prismatic.size()) && rd.prismatic[i] ? "m" : "rad");
+        j["robot_name"] = rd.robot;
+        j["joints"] = rd.joints;
+        j["coordinate_units"] = units;
+        j["input_limits"] = cfg.run.input_limits;
+      }
       j["law"] = peic::to_string(cfg.law);
       j["model"] = peic::to_string(cfg.model);
       j["nominal"] = cfg.nominal;

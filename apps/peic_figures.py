@@ -211,6 +211,74 @@ def figure_4(out_dir, runs, path):
     plt.close(fig)
 
 
+def run_figure(out_dir, run, path):
+    """The figures of one run of any robot (peic_experiment run): (a) the actuated coordinates and their
+    references, (b) the unactuated ones and their BEM estimates, (c) the tracking errors, (d) the inputs
+    with their limits, (e) the GP variance of each channel (a GP-based controller) and (f) the error
+    trajectory with the ultimate bound of eq. (26) (a run that did not diverge). Joint names, units and
+    limits come from the controller's results (its robot description)."""
+    plt = _plt()
+    c = read_columns(os.path.join(out_dir, run["csv"]))
+    t = c["t"]
+    joints, units = run.get("joints") or [], run.get("coordinate_units") or []
+    N = sum(1 for k in c if k.startswith("q") and k[1:].isdigit())
+    n = sum(1 for k in c if k.startswith("ref") and k[3:].isdigit())
+    name = lambda i: joints[i] if i < len(joints) else f"q{i + 1}"
+    unit = lambda i: units[i] if i < len(units) else "rad"
+    fig, ax = plt.subplots(3, 2, figsize=(12, 10.5))
+    ax = ax.flatten()
+    for i in range(n):
+        line, = ax[0].plot(t, c[f"q{i + 1}"], lw=0.9, label=f"$q_{i + 1}$ ({name(i)}, {unit(i)})")
+        ax[0].plot(t, c[f"ref{i + 1}"], "--", color=line.get_color(), lw=0.7, label=f"$q_{i + 1}^d$")
+    for j in range(N - n):
+        i = n + j
+        # an unactuated model coordinate may differ from its joint (the robot's coordinate map)
+        line, = ax[1].plot(t, c[f"q{i + 1}"], lw=0.9, label=f"$q_{i + 1}$ ({unit(i)})")
+        if f"bem{j + 1}" in c:
+            ax[1].plot(t, c[f"bem{j + 1}"], ":", color=line.get_color(), lw=0.9, label=f"BEM $\\hat q_{i + 1}^e$")
+    for i in range(N):
+        if f"e{i + 1}" in c:
+            ax[2].plot(t, c[f"e{i + 1}"], lw=0.9, label=f"$e_{i + 1}$ ({unit(i)})")
+    settle = run.get("settle_s")
+    if settle:
+        ax[2].axvline(settle, color="gray", lw=0.8, ls="--", label=f"statistics from {settle:g} s")
+    limits = run.get("input_limits") or []
+    for i in range(n):
+        line, = ax[3].plot(t, c[f"u{i + 1}"], lw=0.8, label=f"$u_{i + 1}$")
+        if i < len(limits):
+            for sgn in (1, -1):
+                ax[3].axhline(sgn * limits[i], color=line.get_color(), ls="--", lw=0.7)
+    var = [k for k in c if k.startswith("var") and any(v != 0.0 for v in c[k])]
+    for k in var:
+        ax[4].semilogy(t, [max(v, 1e-16) for v in c[k]], lw=0.8, label=f"$\\Sigma_{k[3:]}$")
+    if not var:
+        ax[4].text(0.5, 0.5, "no GP in this controller", ha="center", va="center", transform=ax[4].transAxes)
+    bound = run.get("error_bound")
+    if bound and bound.get("csv") and os.path.exists(os.path.join(out_dir, bound["csv"])):
+        figure_4f(ax[5], read_columns(os.path.join(out_dir, bound["csv"])), bound)
+    else:
+        ax[5].text(0.5, 0.5, "no bound (the run diverged)" if run.get("diverged") else "no bound",
+                   ha="center", va="center", transform=ax[5].transAxes)
+    if run.get("diverged") and run.get("diverge_time_s") is not None:
+        for a in ax[:4]:
+            a.axvline(run["diverge_time_s"], color="red", lw=0.8, label=f"diverged at {run['diverge_time_s']:.2f} s")
+    titles = ["actuated coordinates and references", "unactuated coordinates and BEM estimates", "tracking errors",
+              "inputs and their limits", "GP variance per channel", "error trajectory and the bound of eq. (26)"]
+    ylabels = ["$q_a$", "$q_u$", "error", "input", "$\\Sigma$", "$\\|\\dot e_a\\|$"]
+    for i, a in enumerate(ax):
+        a.set_title(f"({'abcdef'[i]}) {titles[i]}", loc="left", fontsize=10)
+        a.set_ylabel(ylabels[i])
+        a.set_xlabel("$\\|e_a\\|$" if i == 5 else "time (s)")
+        a.grid(alpha=0.3)
+        if a.lines:
+            a.legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"{run.get('robot_name', '')}: {run['label']} ({run['controller']}, nominal {run['nominal']}, "
+                 f"{run['mode']}; {'diverged' if run['diverged'] else 'bounded'})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(out_dir):
     for robot, fig in (("furuta", "fig3.png"), ("leg", "fig4.png")):
         p = os.path.join(out_dir, robot, "results.json")

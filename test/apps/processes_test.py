@@ -499,6 +499,22 @@ class Runner(unittest.TestCase):
             run = out["results.json"]["runs"][0]
             self.assertEqual(run["config"], os.path.realpath(cfg))
             self.assertTrue(all(math.isfinite(x) for x in run["e_abs_mean"]))
+            self.assertTrue(os.path.getsize(os.path.join(tmp, "out", 'q"uote\\back.png')) > 10000)  # its figure
+
+    def test_a_robot_file_runs_over_lcm_with_its_figure(self):
+        # a robot no source file names (test/data/robots/cartpole): plant and controller processes
+        # take it from the experiment file, and the figure labels its coordinates in its units
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = os.path.join(ARGS.repo, "test", "data", "robots", "cartpole", "eic_physical.yaml")
+            out = self.run_experiment(tmp, cfg, "--duration", "3")
+            run = out["results.json"]["runs"][0]
+            self.assertEqual(run["robot_name"], "cartpole")
+            self.assertEqual(run["joints"], ["cart", "pole"])
+            self.assertEqual(run["coordinate_units"], ["m", "rad"])
+            self.assertEqual(run["input_limits"], [15.0])
+            self.assertFalse(run["diverged"])
+            self.assertEqual(run["steps"], 600)
+            self.assertTrue(os.path.getsize(os.path.join(tmp, "out", "eic_physical.png")) > 10000)
 
     def test_undefined_statistics_are_null(self):
         with tempfile.TemporaryDirectory() as tmp:
@@ -508,6 +524,7 @@ class Runner(unittest.TestCase):
             self.assertEqual(run["e_abs_mean"], [None, None])
             self.assertIsNone(run["step_us"]["p50"])
             self.assertEqual(out["empty.controller.json"]["steps"], 0)
+            self.assertTrue(os.path.exists(os.path.join(tmp, "out", "empty.png")))  # an empty figure, not a crash
 
 
 class Launcher(unittest.TestCase):
