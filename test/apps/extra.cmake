@@ -25,6 +25,7 @@ set(_peic_proc_tests
   Runner.test_results_are_strict_json_for_any_config_name
   Runner.test_undefined_statistics_are_null
   Runner.test_a_robot_file_runs_over_lcm_with_its_figure
+  Runner.test_paper_file_errors_name_the_key
   Launcher.test_controller_failing_at_start_leaves_no_process
   Launcher.test_missing_config_leaves_no_process
   Launcher.test_ctrl_c_tears_down_every_child

@@ -516,6 +516,25 @@ class Runner(unittest.TestCase):
             self.assertEqual(run["steps"], 600)
             self.assertTrue(os.path.getsize(os.path.join(tmp, "out", "eic_physical.png")) > 10000)
 
+    def test_paper_file_errors_name_the_key(self):
+        # configs/paper.yaml holds the paper's runs as data; a broken one is refused before any run
+        env = dict(os.environ, PEIC_BIN_DIR=ARGS.bin)
+        with tempfile.TemporaryDirectory() as tmp:
+            for text, key in (("furuta: {runs: [{label: a, config: c.yaml, gp: n9}]}", "furuta.runs[0].gp"),
+                              ("furuta: {runs: [], outputs: [figure_9]}", "furuta.outputs"),
+                              ("furuta: {runz: []}", "furuta: expected"),
+                              ("leg: {runs: []}", "no experiments for furuta")):
+                path = os.path.join(tmp, "paper.yaml")
+                with open(path, "w") as f:
+                    f.write(text + "\n")
+                r = subprocess.run(["/usr/bin/python3", os.path.join(ARGS.repo, "apps", "peic_experiment"), "furuta",
+                                    "--paper", path, "--out", os.path.join(tmp, "out")], env=env,
+                                   capture_output=True, text=True, timeout=60)
+                self.assertEqual(r.returncode, 1, r.stderr)
+                self.assertIn(key, r.stderr)
+                self.assertIn(path, r.stderr)
+                self.assertFalse(os.path.exists(os.path.join(tmp, "out", "furuta", "results.json")))
+
     def test_undefined_statistics_are_null(self):
         with tempfile.TemporaryDirectory() as tmp:
             out = self.run_experiment(tmp, config("furuta_eic_physical.yaml"), "--duration", "0", "--name", "empty")
