@@ -120,6 +120,44 @@ class RobotAsData(unittest.TestCase):
     def test_pendubot_gp_eic_beats_the_physical_model(self):
         self.check_gp("pendubot")
 
+    def test_tutorial_commands_run_as_written(self):
+        # docs/new-robot.md: every "$ " command of its shell blocks, from the repository root, with
+        # /tmp/cartpole a fresh directory and build/apps this build's programs; each must succeed, and
+        # each "  |e_" statistics line the page shows must be what the command prints (lockstep runs
+        # are deterministic; the page's timings are not compared)
+        doc = pathlib.Path(ARGS.repo, "docs", "new-robot.md").read_text()
+        blocks, block, fence = [], None, False
+        for line in doc.splitlines():
+            if line.startswith("```"):
+                if fence and block is not None:
+                    blocks.append("\n".join(block))
+                block = [] if not fence and line == "```" else None  # an unlabelled block: shell
+                fence = not fence
+            elif fence and block is not None:
+                block.append(line)
+        with tempfile.TemporaryDirectory() as tmp:
+            work = os.path.join(tmp, "cartpole")
+            ran = 0
+            for block in blocks:
+                lines = block.splitlines()
+                for k, line in enumerate(lines):
+                    if not line.startswith("$ "):
+                        continue
+                    shown = []
+                    for out in lines[k + 1:]:
+                        if out.startswith("$ "):
+                            break
+                        shown.append(out)
+                    cmd = line[2:].replace("/tmp/cartpole", work).replace("build/apps", ARGS.bin)
+                    p = subprocess.run(cmd, shell=True, cwd=ARGS.repo, capture_output=True, text=True, timeout=900)
+                    self.assertEqual(p.returncode, 0, f"{line}\n{p.stdout}{p.stderr}")
+                    printed = (p.stdout + p.stderr).splitlines()
+                    for want in shown:
+                        if want.startswith("  |e_"):
+                            self.assertIn(want, printed, f"{line}: the page shows a line the command did not print")
+                    ran += 1
+            self.assertGreaterEqual(ran, 6)
+
     def test_no_source_file_names_the_test_robots(self):
         pattern = re.compile(r"cart[-_ ]?pole|pendubot", re.IGNORECASE)
         found = []
