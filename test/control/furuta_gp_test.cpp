@@ -49,7 +49,8 @@ struct RunResult {
   long gp_solve_failures = 0, gp_solve_unconverged = 0;
 };
 
-RunResult run(const ExperimentConfig& cfg) {
+RunResult run(ExperimentConfig cfg) {
+  cfg.controller.bem.time_budget_s = 0.0;  // no CPU-time cut-off: the run must not depend on the host's load
   auto stack = control::make_controller(cfg.controller, kRepo);
   sim::MujocoPlant plant = sim::make_plant(cfg.plant, kRepo);
   sim::SensorModel sensors(cfg.plant.sensors);

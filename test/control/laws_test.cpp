@@ -42,6 +42,7 @@ ControllerConfig furuta_config() {
   c.u_max = VecNd::Constant(1, 10.0);
   c.rate_hz = 400;
   c.balance_coords = {0};
+  c.bem.time_budget_s = 0;  // no CPU-time cut-off: a slow (sanitized) or busy host must not change a step
   return c;
 }
 
@@ -55,6 +56,7 @@ ControllerConfig leg_config() {
   c.u_max = VecNd::Constant(2, 50.0);
   c.rate_hz = 200;
   c.balance_coords = {1};
+  c.bem.time_budget_s = 0;  // no CPU-time cut-off (as furuta_config)
   return c;
 }
 
