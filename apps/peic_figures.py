@@ -110,7 +110,7 @@ def leg_pa(c):
     return p1, p2
 
 
-def figure_4f(ax, c, bound):
+def figure_4f(ax, c, bound, unit="rad"):
     """Fig. 4(f): the error trajectory in the (||e_a||, ||e_a'||) plane, log axes, with the bound's box.
 
     The box is what the L1 route of peic_error_bound gives: ||e_a|| <= e_bound and
@@ -130,7 +130,7 @@ def figure_4f(ax, c, bound):
     ax.set_xlim(1e-4, max(3 * e, 1e-2))
     ax.set_ylim(1e-3, max(3 * ed, 1e-1))
     lem = bound["lyapunov"]["x_bound_with_lemma1"]
-    ax.text(0.02, 0.03, f"||e_a|| <= {e:.3g} rad, ||e_a'|| <= {ed:.3g} rad/s; Lyapunov route ||x|| <= {lyap:.3g}, "
+    ax.text(0.02, 0.03, f"||e_a|| <= {e:.3g} {unit}, ||e_a'|| <= {ed:.3g} {unit}/s; Lyapunov route ||x|| <= {lyap:.3g}, "
             f"{lem:.2g} with Lemma 1's GP term", transform=ax.transAxes, fontsize=6.5)
 
 
@@ -255,7 +255,10 @@ def run_figure(out_dir, run, path):
         ax[4].text(0.5, 0.5, "no GP in this controller", ha="center", va="center", transform=ax[4].transAxes)
     bound = run.get("error_bound")
     if bound and bound.get("csv") and os.path.exists(os.path.join(out_dir, bound["csv"])):
-        figure_4f(ax[5], read_columns(os.path.join(out_dir, bound["csv"])), bound)
+        # ||e_a|| mixes the actuated coordinates' units when they differ
+        ua = {unit(i) for i in range(n)}
+        figure_4f(ax[5], read_columns(os.path.join(out_dir, bound["csv"])), bound,
+                  unit=ua.pop() if len(ua) == 1 else "(mixed units)")
     else:
         ax[5].text(0.5, 0.5, "no bound (the run diverged)" if run.get("diverged") else "no bound",
                    ha="center", va="center", transform=ax[5].transAxes)
