@@ -73,10 +73,7 @@ int main(int argc, char** argv) {
                 log.failed ? ("FAILED at t = " + std::to_string(log.fail_time) + " s: " + log.fail_reason).c_str()
                            : "bounded",
                 log.steps, log.steps / cfg.run().rate_hz, log.bem_failures, log.bem_timeouts, log.saturations);
-    // the unit of model coordinate i: metres for a prismatic joint of a robot file (J's
-    // actuated rows are [I 0], so an actuated coordinate is its joint), else radians
-    const std::vector<bool>& prismatic = cfg.run().description.prismatic;
-    auto unit = [&](int i) { return i < static_cast<int>(prismatic.size()) && prismatic[i] ? "m" : "rad"; };
+    auto unit = [&](int i) { return cfg.run().description.unit(i); };
     for (int i = 0; i < log.n; ++i)
       std::printf("  |e_a%d| = %.4f +- %.4f %s (max %.4f)\n", i + 1, s.mean_abs_ea[i], s.std_abs_ea[i], unit(i),
                   s.max_abs_ea[i]);

@@ -495,8 +495,7 @@ int main(int argc, char** argv) {
       {  // what the figures need to label a run of any robot: joints, units, input limits
         const peic::RobotDescription& rd = cfg.run.description;
         std::vector<std::string> units;
-        for (int i = 0; i < rd.dof(); ++i)
-          units.push_back(i < static_cast<int>(rd.prismatic.size()) && rd.prismatic[i] ? "m" : "rad");
+        for (int i = 0; i < rd.dof(); ++i) units.push_back(rd.unit(i));
         j["robot_name"] = rd.robot;
         j["joints"] = rd.joints;
         j["coordinate_units"] = units;

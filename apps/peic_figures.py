@@ -110,6 +110,17 @@ def leg_pa(c):
     return p1, p2
 
 
+def label_panels(ax, titles, ylabels, bound_xlabel, bound_panel=5):
+    """(a), (b), ... titles, axis labels, grid and legends; the bound panel's x axis is ||e_a||."""
+    for i, a in enumerate(ax):
+        a.set_title(f"({'abcdefgh'[i]}) {titles[i]}", loc="left", fontsize=10)
+        a.set_ylabel(ylabels[i])
+        a.set_xlabel(bound_xlabel if i == bound_panel else "time (s)")
+        a.grid(alpha=0.3)
+        if a.lines:
+            a.legend(fontsize=7, loc="upper right")
+
+
 def figure_4f(ax, c, bound, unit="rad"):
     """Fig. 4(f): the error trajectory in the (||e_a||, ||e_a'||) plane, log axes, with the bound's box.
 
@@ -198,13 +209,7 @@ def figure_4(out_dir, runs, path):
               "tracking errors, PEIC with the paper's gains"]
     ylabels = ["angle (rad)", "error (rad)", "angle (rad)", "$p_a$ (rad)", "$p_a$ (rad)", "$\\|\\dot e_a\\|$ (rad/s)",
                "angle (rad)", "error (rad)"]
-    for i, a in enumerate(ax):
-        a.set_title(f"({'abcdefgh'[i]}) {titles[i]}", loc="left", fontsize=10)
-        a.set_ylabel(ylabels[i])
-        a.set_xlabel("$\\|e_a\\|$ (rad)" if i == 5 else "time (s)")
-        a.grid(alpha=0.3)
-        if a.lines:
-            a.legend(fontsize=7, loc="upper right")
+    label_panels(ax, titles, ylabels, "$\\|e_a\\|$ (rad)")
     fig.suptitle("Fig. 4 — three-link robotic leg (simulation)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -268,13 +273,7 @@ def run_figure(out_dir, run, path):
     titles = ["actuated coordinates and references", "unactuated coordinates and BEM estimates", "tracking errors",
               "inputs and their limits", "GP variance per channel", "error trajectory and the bound of eq. (26)"]
     ylabels = ["$q_a$", "$q_u$", "error", "input", "$\\Sigma$", "$\\|\\dot e_a\\|$"]
-    for i, a in enumerate(ax):
-        a.set_title(f"({'abcdef'[i]}) {titles[i]}", loc="left", fontsize=10)
-        a.set_ylabel(ylabels[i])
-        a.set_xlabel("$\\|e_a\\|$" if i == 5 else "time (s)")
-        a.grid(alpha=0.3)
-        if a.lines:
-            a.legend(fontsize=7, loc="upper right")
+    label_panels(ax, titles, ylabels, "$\\|e_a\\|$")
     fig.suptitle(f"{run.get('robot_name', '')}: {run['label']} ({run['controller']}, nominal {run['nominal']}, "
                  f"{run['mode']}; {'diverged' if run['diverged'] else 'bounded'})")
     fig.tight_layout()

@@ -11,6 +11,16 @@
 
 namespace peic::control {
 
+std::unique_ptr<DynamicsModel> make_nominal(const ControllerSetup& cfg) {
+  try {
+    return make_nominal_model(cfg.nominal, cfg.run.description);
+  } catch (const FileError&) {
+    throw;
+  } catch (const Error& e) {
+    throw FileError(cfg.run.path, std::string("controller.nominal: ") + e.what());
+  }
+}
+
 ControllerStack make_controller(const ControllerSetup& cfg, const std::string& repo_root) {
   const RobotDescription& rd = cfg.run.description;
   ControllerStack s;
@@ -20,13 +30,7 @@ ControllerStack make_controller(const ControllerSetup& cfg, const std::string& r
     s.model = make_physical_model(resolve_data_path(repo_root, cfg.urdf), act, unact, rd.drives, "",
                                   rd.joint_from_model);
   } else {
-    try {
-      s.model = make_nominal_model(cfg.nominal, rd);
-    } catch (const FileError&) {
-      throw;
-    } catch (const Error& e) {
-      throw FileError(cfg.run.path, std::string("controller.nominal: ") + e.what());
-    }
+    s.model = make_nominal(cfg);
   }
   if (s.model->dof() != rd.dof() || s.model->num_actuated() != rd.num_actuated)
     throw FileError(cfg.run.path, "controller.nominal: model '" + s.model->name() + "' does not fit robot " + cfg.run.robot);

@@ -4,6 +4,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
 #include <set>
 #include <string>
 #include <utility>
@@ -93,6 +94,13 @@ class ConfigReader {
  private:
   std::string path_;
 };
+
+/// rel taken from the directory of `file` (absolute, normalized); an absolute rel as it is.
+inline std::string beside_file(const std::string& file, const std::string& rel) {
+  if (rel.empty() || rel[0] == '/') return rel;
+  const std::filesystem::path dir = std::filesystem::absolute(std::filesystem::path(file)).parent_path();
+  return (dir / rel).lexically_normal().string();
+}
 
 /// Every top-level key of an experiment file (configs/README.md), whichever side reads it.
 inline const std::set<std::string>& experiment_top_level_keys() {

@@ -4,7 +4,6 @@
 #include <Eigen/Cholesky>
 
 #include <cmath>
-#include <filesystem>
 #include <set>
 
 #include "core/config_reader.hpp"
@@ -14,17 +13,8 @@
 namespace peic {
 namespace {
 
+using detail::beside_file;
 using detail::ConfigReader;
-
-// Absolute: the paths a robot file gives do not depend on the working directory.
-std::string directory_of(const std::string& path) {
-  return std::filesystem::absolute(std::filesystem::path(path)).lexically_normal().parent_path().string();
-}
-
-std::string beside(const std::string& dir, const std::string& rel) {
-  if (rel.empty() || rel[0] == '/') return rel;
-  return (std::filesystem::path(dir) / rel).lexically_normal().string();
-}
 
 double positive(const ConfigReader& r, const YAML::Node& n, const std::string& key) {
   const double v = r.num(n, key);
@@ -86,13 +76,12 @@ RobotDescription read(const ConfigReader& r) {
   const YAML::Node root = r.load("the robot file");
   r.check_keys(root, "", {"name", "urdf", "mjcf", "joints", "joint_from_model", "velocity_cutoff_hz",
                           "balance_loss_limit", "nominal_models"});
-  const std::string dir = directory_of(r.path());
   RobotDescription d;
   d.source = r.path();
   d.robot = r.str(r.need(root, "", "name"), "name");
   if (d.robot.empty()) r.fail("name", "must not be empty");
-  d.urdf = beside(dir, r.str(r.need(root, "", "urdf"), "urdf"));
-  d.mjcf = beside(dir, r.str(r.need(root, "", "mjcf"), "mjcf"));
+  d.urdf = beside_file(r.path(), r.str(r.need(root, "", "urdf"), "urdf"));
+  d.mjcf = beside_file(r.path(), r.str(r.need(root, "", "mjcf"), "mjcf"));
 
   const YAML::Node joints = r.need(root, "", "joints");
   if (!joints.IsSequence() || joints.size() < 2)
@@ -173,14 +162,14 @@ RobotDescription read(const ConfigReader& r) {
       if (m["urdf"] && m["inertia"]) r.fail(where, "give urdf (a rough rigid-body model) or inertia (constant D), not both");
       if (m["urdf"]) {
         if (m["gravity_urdf"]) r.fail(where + ".gravity_urdf", "only with inertia (a rough URDF has its own gravity)");
-        spec.urdf = beside(dir, r.str(m["urdf"], where + ".urdf"));
+        spec.urdf = beside_file(r.path(), r.str(m["urdf"], where + ".urdf"));
       } else if (m["inertia"]) {
         spec.inertia = read_matrix(r, m["inertia"], where + ".inertia", N);
         if (!spec.inertia.isApprox(spec.inertia.transpose(), 1e-12))
           r.fail(where + ".inertia", "must be symmetric");
         Eigen::LLT<Eigen::MatrixXd> llt(spec.inertia);
         if (llt.info() != Eigen::Success) r.fail(where + ".inertia", "must be positive definite");
-        if (m["gravity_urdf"]) spec.gravity_urdf = beside(dir, r.str(m["gravity_urdf"], where + ".gravity_urdf"));
+        if (m["gravity_urdf"]) spec.gravity_urdf = beside_file(r.path(), r.str(m["gravity_urdf"], where + ".gravity_urdf"));
       } else {
         r.fail(where, "expected urdf or inertia");
       }

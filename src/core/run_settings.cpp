@@ -15,10 +15,7 @@ std::pair<YAML::Node, RunSettings> open_experiment_file(const ConfigReader& r) {
   s.robot = r.str(r.need(root, "", "robot"), "robot");
   if (is_robot_file(s.robot)) {
     // A robot file, relative to this file's directory (the robot's files travel together).
-    const auto slash = r.path().find_last_of('/');
-    const std::string dir = slash == std::string::npos ? "." : r.path().substr(0, slash == 0 ? 1 : slash);
-    const std::string file = s.robot[0] == '/' ? s.robot : dir + "/" + s.robot;
-    s.description = load_robot_file(file);  // its own errors name it
+    s.description = load_robot_file(beside_file(r.path(), s.robot));  // its own errors name it
   } else {
     try {
       s.description = robot_description(s.robot);

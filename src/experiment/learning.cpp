@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "peic/core/error.hpp"
-#include "peic/dynamics/nominal_models.hpp"
+#include "peic/control/controller_stack.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
 #include "peic/gp/predict.hpp"
 
@@ -181,13 +181,7 @@ HoldoutSplit holdout_split(const Eigen::VectorXd& t, double block_s, int every, 
 std::unique_ptr<DynamicsModel> nominal_model_of(const ExperimentConfig& cfg) {
   if (cfg.controller.model == ControllerModelKind::kPhysical || cfg.controller.nominal.empty())
     throw FileError(cfg.run().path, "controller.nominal: learning needs a nominal model (controller.model: gp or nominal)");
-  try {
-    return make_nominal_model(cfg.controller.nominal, cfg.run().description);
-  } catch (const FileError&) {
-    throw;
-  } catch (const Error& e) {
-    throw FileError(cfg.run().path, std::string("controller.nominal: ") + e.what());
-  }
+  return control::make_nominal(cfg.controller);
 }
 
 gp::FitOptions fit_options(const ExperimentConfig& cfg, std::uint64_t seed) {

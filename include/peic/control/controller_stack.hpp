@@ -20,6 +20,10 @@ struct ControllerStack {
   std::unique_ptr<BalanceController> controller;
 };
 
+/// The nominal model controller.nominal names (a robot file's, else a built-in one);
+/// throws peic::FileError naming the config (or the robot file) and the key.
+std::unique_ptr<DynamicsModel> make_nominal(const ControllerSetup& setup);
+
 /// Builds the controller; paths are relative to repo_root. Throws peic::FileError
 /// naming the config or the model file.
 ControllerStack make_controller(const ControllerSetup& setup, const std::string& repo_root);

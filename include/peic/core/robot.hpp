@@ -84,6 +84,11 @@ struct RobotDescription {
   std::map<std::string, NominalModelSpec> nominal_models;  ///< by name (controller.nominal)
 
   int dof() const { return static_cast<int>(joints.size()); }
+  /// The unit of model coordinate i: "m" for a robot file's prismatic joint (the actuated
+  /// rows of J are [I 0], so an actuated coordinate is its joint), else "rad".
+  const char* unit(int i) const {
+    return i >= 0 && i < static_cast<int>(prismatic.size()) && prismatic[static_cast<std::size_t>(i)] ? "m" : "rad";
+  }
   /// q = J^-1 theta; the same for velocities (J is constant).
   Eigen::VectorXd to_model(const Eigen::VectorXd& joint) const { return model_from_joint * joint; }
   /// theta = J q.
