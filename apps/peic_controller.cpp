@@ -30,6 +30,7 @@
 
 #include "common/cli.hpp"
 #include "common/summary_json.hpp"
+#include "peic/control/analysis.hpp"
 #include "peic/control/config.hpp"
 #include "peic/control/controller_stack.hpp"
 #include "peic/core/error.hpp"
@@ -60,6 +61,7 @@ struct CycleRecord {
   int N = 0, n = 0, m = 0;
   double q[peic::kMaxDof] = {}, qd[peic::kMaxDof] = {}, ref[peic::kMaxDof] = {}, qe[peic::kMaxDof] = {};
   double u[peic::kMaxDof] = {}, var[peic::kMaxDof] = {};
+  double dua[peic::kMaxDof * peic::kMaxDof] = {};  // Dbar_ua (m x n, row-major) at q: p_a = V^T q_a, eq. (8)
   double step_us = 0, wake_us = 0, age_us = 0;
   int safety = 0;
   bool saturated = false, bem_ok = true, stepped = false;
@@ -178,6 +180,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < N; ++i) std::fprintf(csv, ",qd%d", i + 1);
       for (int i = 0; i < n; ++i) std::fprintf(csv, ",ref%d", i + 1);
       for (int i = 0; i < m; ++i) std::fprintf(csv, ",bem%d", i + 1);
+      for (int i = 0; i < n; ++i) std::fprintf(csv, ",pa%d", i + 1);
       for (int i = 0; i < n; ++i) std::fprintf(csv, ",u%d", i + 1);
       for (int i = 0; i < N; ++i) std::fprintf(csv, ",var%d", i + 1);
       std::fprintf(csv, ",saturated,bem_ok,safety,step_us,wake_us,age_us\n");
@@ -209,6 +212,10 @@ int main(int argc, char** argv) {
             for (int i = 0; i < N; ++i) std::fprintf(csv, ",%.17g", r.qd[i]);
             for (int i = 0; i < n; ++i) std::fprintf(csv, ",%.17g", r.ref[i]);
             for (int i = 0; i < m; ++i) std::fprintf(csv, ",%.17g", r.qe[i]);
+            const Eigen::VectorXd pa = peic::control::actuated_in_svd_coordinates(
+                Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(r.dua, m, n),
+                Eigen::Map<const Eigen::VectorXd>(r.q, n));
+            for (int i = 0; i < n; ++i) std::fprintf(csv, ",%.17g", pa[i]);
             for (int i = 0; i < n; ++i) std::fprintf(csv, ",%.17g", r.u[i]);
             for (int i = 0; i < N; ++i) std::fprintf(csv, ",%.9g", r.var[i]);
             std::fprintf(csv, ",%d,%d,%d,%.2f,%.2f,%.2f\n", r.saturated, r.bem_ok, r.safety, r.step_us, r.wake_us, r.age_us);
@@ -443,6 +450,8 @@ int main(int argc, char** argv) {
         rec.u[i] = safety == peic::rt::kSafetyNone && cmd.u.size() == n ? cmd.u[i] : 0.0;
       }
       for (int i = 0; i < m; ++i) rec.qe[i] = i < d.qe.size() ? d.qe[i] : 0.0;
+      for (int i = 0; i < m; ++i)
+        for (int j = 0; j < n; ++j) rec.dua[i * n + j] = d.D.rows() == N ? d.D(n + i, j) : 0.0;
       rec.step_us = (mono.now_ns() - c.wake_ns) * 1e-3;
       rec.wake_us = c.wake_late_ns() * 1e-3;
       rec.age_us = age_ns * 1e-3;

@@ -6,7 +6,6 @@ Used by peic_experiment (furuta, leg, all); also runnable on an output dir:
 
 import csv
 import json
-import math
 import os
 import sys
 
@@ -97,19 +96,6 @@ def figure_3(out_dir, runs, path):
     plt.close(fig)
 
 
-def leg_pa(c):
-    """p_a = V^T q_a, eq. (8), with V from the SVD of the nominal Dbar_ua = [0.025 c3, 0.05 c23] (paper Sec. V)."""
-    p1, p2 = [], []
-    for q1, q2, q3 in zip(c["q1"], c["q2"], c["q3"]):
-        d = (0.025 * math.cos(q3), 0.05 * math.cos(q2 - q3))
-        nrm = math.hypot(*d) or 1.0
-        v1 = (d[0] / nrm, d[1] / nrm)   # row space of Dbar_ua
-        v2 = (-v1[1], v1[0])            # ker(Dbar_ua): the uncontrolled direction of EIC, eq. (12b)
-        p1.append(v1[0] * q1 + v1[1] * q2)
-        p2.append(v2[0] * q1 + v2[1] * q2)
-    return p1, p2
-
-
 def label_panels(ax, titles, ylabels, bound_xlabel, bound_panel=5):
     """(a), (b), ... titles, axis labels, grid and legends; the bound panel's x axis is ||e_a||."""
     for i, a in enumerate(ax):
@@ -155,7 +141,8 @@ def leg_motion(ax, c):
 
 def figure_4(out_dir, runs, path):
     """Fig. 4: (a) motion and (b) errors under PEIC, (c) motion under EIC, (d)/(e) p_a under PEIC/EIC, (f) error
-    plane; (g)/(h) motion and errors under PEIC with the paper's gains (peic_experiment's peic_gp_paper_gains)."""
+    plane; (g)/(h) motion and errors under PEIC with the paper's gains (peic_experiment's peic_gp_paper_gains).
+    p_a = V^T q_a (eq. (8)) is the controller's: its measured q_a, V from the SVD of its Dbar_ua at that state."""
     plt = _plt()
     by = {r.get("label") or f"{r['controller']}/{r['nominal']}": r for r in runs}
     peic = by.get("peic_gp") or by.get("peic-gp/leg")
@@ -173,9 +160,8 @@ def figure_4(out_dir, runs, path):
         for b, ls in ((0.05, ":"), (0.1, "--")):
             ax[1].axhline(b, color="gray", ls=ls, lw=0.8)
             ax[1].axhline(-b, color="gray", ls=ls, lw=0.8)
-        p1, p2 = leg_pa(c)
-        ax[3].plot(t, p1, lw=0.9, label="$p_{a1}$")
-        ax[3].plot(t, p2, lw=0.9, label="$p_{a2}$")
+        ax[3].plot(t, c["pa1"], lw=0.9, label="$p_{a1}$")
+        ax[3].plot(t, c["pa2"], lw=0.9, label="$p_{a2}$")
         # (f): ||e_a|| vs ||e_a'|| (true states, exact reference rates) and the ultimate bound of eq. (26)
         # that peic_error_bound fitted on the first half of the statistics window and checked on the second
         bound = peic.get("error_bound")
@@ -191,9 +177,8 @@ def figure_4(out_dir, runs, path):
         ax[2].plot(t, c["ref2"], "k:", lw=0.6, label="$\\theta_2^d$")
         if eic["diverged"]:
             ax[2].axvline(eic["diverge_time_s"], color="red", lw=0.8, label="diverged")
-        p1, p2 = leg_pa(c)
-        ax[4].plot(t, p1, lw=0.9, label="$p_{a1}$")
-        ax[4].plot(t, p2, lw=0.9, label="$p_{a2}$ (uncontrolled)")
+        ax[4].plot(t, c["pa1"], lw=0.9, label="$p_{a1}$")
+        ax[4].plot(t, c["pa2"], lw=0.9, label="$p_{a2}$ (uncontrolled)")
     if paper:
         c = read_columns(os.path.join(out_dir, paper["csv"]))
         leg_motion(ax[6], c)
@@ -219,8 +204,9 @@ def figure_4(out_dir, runs, path):
 def run_figure(out_dir, run, path):
     """The figures of one run of any robot (peic_experiment run): (a) the actuated coordinates and their
     references, (b) the unactuated ones and their BEM estimates, (c) the tracking errors, (d) the inputs
-    with their limits, (e) the GP variance of each channel (a GP-based controller) and (f) the error
-    trajectory with the ultimate bound of eq. (26) (a run that did not diverge). Joint names, units and
+    with their limits, (e) the GP variance of each channel (a GP-based controller), (f) the error
+    trajectory with the ultimate bound of eq. (26) (a run that did not diverge) and, for n > m, (g) p_a of
+    eq. (8), whose kernel part EIC leaves uncontrolled and PEIC steers. Joint names, units and
     limits come from the controller's results (its robot description)."""
     plt = _plt()
     c = read_columns(os.path.join(out_dir, run["csv"]))
@@ -230,8 +216,16 @@ def run_figure(out_dir, run, path):
     n = sum(1 for k in c if k.startswith("ref") and k[3:].isdigit())
     name = lambda i: joints[i] if i < len(joints) else f"q{i + 1}"
     unit = lambda i: units[i] if i < len(units) else "rad"
-    fig, ax = plt.subplots(3, 2, figsize=(12, 10.5))
+    # p_a = V^T q_a, eq. (8): with n > m, ker(Dbar_ua) holds the directions EIC leaves uncontrolled (eq. (12b))
+    has_pa = n > N - n and "pa1" in c
+    fig, ax = plt.subplots(4 if has_pa else 3, 2, figsize=(12, 14 if has_pa else 10.5))
     ax = ax.flatten()
+    if has_pa:
+        ax[7].set_visible(False)
+        ax = ax[:7]
+        for i in range(n):
+            what = "row space of $\\bar D_{ua}$" if i < N - n else "ker $\\bar D_{ua}$: no EIC control, eq. (12b)"
+            ax[6].plot(t, c[f"pa{i + 1}"], lw=0.9, label=f"$p_{{a{i + 1}}}$ ({what})")
     for i in range(n):
         line, = ax[0].plot(t, c[f"q{i + 1}"], lw=0.9, label=f"$q_{i + 1}$ ({name(i)}, {unit(i)})")
         ax[0].plot(t, c[f"ref{i + 1}"], "--", color=line.get_color(), lw=0.7, label=f"$q_{i + 1}^d$")
@@ -271,8 +265,9 @@ def run_figure(out_dir, run, path):
         for a in ax[:4]:
             a.axvline(run["diverge_time_s"], color="red", lw=0.8, label=f"diverged at {run['diverge_time_s']:.2f} s")
     titles = ["actuated coordinates and references", "unactuated coordinates and BEM estimates", "tracking errors",
-              "inputs and their limits", "GP variance per channel", "error trajectory and the bound of eq. (26)"]
-    ylabels = ["$q_a$", "$q_u$", "error", "input", "$\\Sigma$", "$\\|\\dot e_a\\|$"]
+              "inputs and their limits", "GP variance per channel", "error trajectory and the bound of eq. (26)",
+              "$p_a = V^T q_a$ (the controller's measured $q_a$, $V$ from its $\\bar D_{ua}$), eq. (8)"]
+    ylabels = ["$q_a$", "$q_u$", "error", "input", "$\\Sigma$", "$\\|\\dot e_a\\|$", "$p_a$"]
     label_panels(ax, titles, ylabels, "$\\|e_a\\|$")
     fig.suptitle(f"{run.get('robot_name', '')}: {run['label']} ({run['controller']}, nominal {run['nominal']}, "
                  f"{run['mode']}; {'diverged' if run['diverged'] else 'bounded'})")

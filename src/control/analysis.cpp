@@ -10,11 +10,8 @@
 
 namespace peic::control {
 
-CouplingSvd coupling_svd(const DynamicsModel& model, const VecNd& q) {
-  const int n = model.num_actuated(), m = model.num_unactuated();
-  MatNd D;
-  model.mass(q, D);
-  const Eigen::MatrixXd Dua = D.block(n, 0, m, n);
+CouplingSvd coupling_svd(const Eigen::MatrixXd& Dua) {
+  const int m = static_cast<int>(Dua.rows()), n = static_cast<int>(Dua.cols());
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(Dua, Eigen::ComputeFullU | Eigen::ComputeFullV);
   // Eigen sorts descending; the paper's Lambda_m = diag(sigma_1 <= ... <= sigma_m), eq. (7)
   CouplingSvd r;
@@ -22,12 +19,31 @@ CouplingSvd coupling_svd(const DynamicsModel& model, const VecNd& q) {
   r.sigma = svd.singularValues().reverse();
   r.V = svd.matrixV();
   r.V.leftCols(m) = svd.matrixV().leftCols(m).rowwise().reverse();
+  for (int i = 0; i < m; ++i)  // (U_i, V_i) -> (-U_i, -V_i) keeps D_ua = U Lambda V^T
+    if (r.V.col(i).sum() < 0.0) {
+      r.V.col(i) *= -1.0;
+      r.U.col(i) *= -1.0;
+    }
+  if (n > m && r.V.determinant() < 0.0) r.V.col(n - 1) *= -1.0;
   return r;
 }
 
+CouplingSvd coupling_svd(const DynamicsModel& model, const VecNd& q) {
+  const int n = model.num_actuated(), m = model.num_unactuated();
+  MatNd D;
+  model.mass(q, D);
+  return coupling_svd(Eigen::MatrixXd(D.block(n, 0, m, n)));
+}
+
+Eigen::VectorXd actuated_in_svd_coordinates(const Eigen::MatrixXd& Dua, const Eigen::VectorXd& qa) {
+  return coupling_svd(Dua).V.transpose() * qa;  // eq. (8)
+}
+
 Eigen::VectorXd actuated_in_svd_coordinates(const DynamicsModel& model, const VecNd& q) {
-  const CouplingSvd s = coupling_svd(model, q);
-  return s.V.transpose() * Eigen::VectorXd(q.head(model.num_actuated()));  // eq. (8)
+  MatNd D;
+  model.mass(q, D);
+  const int n = model.num_actuated(), m = model.num_unactuated();
+  return actuated_in_svd_coordinates(Eigen::MatrixXd(D.block(n, 0, m, n)), Eigen::VectorXd(q.head(n)));
 }
 
 std::string ConditionReport::summary() const {

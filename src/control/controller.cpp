@@ -1,5 +1,8 @@
 #include "peic/control/controller.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -13,7 +16,8 @@ ControllerModel::ControllerModel(const RobotModel& robot_model, ControllerConfig
   auto need = [&](bool ok, const std::string& what) {
     if (!ok) throw std::invalid_argument("controller for model '" + robot.model().name() + "': " + what);
   };
-  need(m == 1 || m == 2, "the BEM solver supports m = 1 or 2 unactuated coordinates");
+  need(m >= 1 && m <= n, "the EIC needs at least as many actuated as unactuated coordinates (rank D_ua = m, eq. (5)); "
+                         "the model has n = " + std::to_string(n) + ", m = " + std::to_string(m));
   need(config.reference.size() == n, "reference has " + std::to_string(config.reference.size()) +
                                          " coordinates, the model has n = " + std::to_string(n));
   need(int(config.gains.kp1.size()) == n && int(config.gains.kd1.size()) == n, "k_p1, k_d1 need n entries");
@@ -147,16 +151,23 @@ void solve_rows_newton(const ControllerModel& model, const SensorReading& s, Con
   fill_x(s, d.qdd_cmd, d.x);
   for (int j = 0; j < k; ++j) free[j] = 2 * N + idx[j];
   residual.fix_inputs(ws, d.x, free, k, n, N);
-  // sigma_max(Dbar_{u,z}) for the singularity test (m <= 2: closed form of S = A A^T)
+  // the extreme eigenvalues of S = A A^T for the singularity test: closed form for m <= 2,
+  // Eigen's fixed-capacity symmetric solver (no heap) beyond
   auto sym_eigs = [m](const MatNd& S, double& lmin, double& lmax) {
     if (m == 1) {
       lmin = lmax = S(0, 0);
       return;
     }
-    const double a = S(0, 0), b = S(0, 1), c = S(1, 1);
-    const double mid = 0.5 * (a + c), rad = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
-    lmin = mid - rad;
-    lmax = mid + rad;
+    if (m == 2) {
+      const double a = S(0, 0), b = S(0, 1), c = S(1, 1);
+      const double mid = 0.5 * (a + c), rad = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+      lmin = mid - rad;
+      lmax = mid + rad;
+      return;
+    }
+    const Eigen::SelfAdjointEigenSolver<MatNd> eig(S, Eigen::EigenvaluesOnly);
+    lmin = eig.eigenvalues().minCoeff();
+    lmax = eig.eigenvalues().maxCoeff();
   };
   MatNd Dz(m, k), J(m, k), S(m, m);
   VecNd g(m), z(k), rhs(m), w(m), znew(k);
@@ -208,10 +219,12 @@ void solve_rows_newton(const ControllerModel& model, const SensorReading& s, Con
     rhs -= g;
     if (m == 1) {
       w[0] = rhs[0] / S(0, 0);
-    } else {
+    } else if (m == 2) {
       const double det = S(0, 0) * S(1, 1) - S(0, 1) * S(1, 0);
       w[0] = (S(1, 1) * rhs[0] - S(0, 1) * rhs[1]) / det;
       w[1] = (S(0, 0) * rhs[1] - S(1, 0) * rhs[0]) / det;
+    } else {
+      w = S.ldlt().solve(rhs);  // S is symmetric positive definite here (smin checked above)
     }
     znew.noalias() = J.transpose() * w;  // min-norm solution of J z+ = J z - g
     double step = (znew - z).cwiseAbs().maxCoeff();
@@ -298,14 +311,14 @@ void bem_residual(const RobotModel& robot, ResidualWorkspace* ws, const T* qa, c
 }
 
 /// kImplicit: qdot_u^e, qddot_u^e from the implicit-function derivative of Gamma(qhat_u^e; p) = 0
-/// along qdd_a = v^ext (controller.hpp). Two Jet2 evaluations of Gamma: the directional
-/// derivatives along p' and p'', and dGamma/dq_u (m <= 2 columns).
+/// along qdd_a = v^ext (controller.hpp). Jet2 evaluations of Gamma: the directional
+/// derivatives along p' and p'', then dGamma/dq_u two columns per evaluation.
 void implicit_bem_derivatives(const ControllerModel& model, const SensorReading& s, double t,
                               ControllerData& d) noexcept {
   const RobotModel& robot = model.robot;
   const int n = robot.n(), m = robot.m();
   model.config.reference.eval_higher(t, d.qddda_ref, d.qdddda_ref);
-  Jet2 qa[kMaxDof], qda[kMaxDof], v[kMaxDof], qu[2], r[2];
+  Jet2 qa[kMaxDof], qda[kMaxDof], v[kMaxDof], qu[kMaxDof], r[kMaxDof];
   for (int j = 0; j < n; ++j) {
     const double edd = d.v_ext[j] - d.qdda_ref[j];                                        // qdd_a = v^ext
     const double vd = d.qddda_ref[j] - d.kp1[j] * d.ed_a[j] - d.kd1[j] * edd;             // v'
@@ -319,7 +332,7 @@ void implicit_bem_derivatives(const ControllerModel& model, const SensorReading&
   }
   for (int i = 0; i < m; ++i) qu[i] = Jet2(d.qe_solve[i]);
   bem_residual(robot, d.residual_ws.get(), qa, qu, qda, v, r);
-  double g1[2], g2[2];
+  double g1[kMaxDof], g2[kMaxDof];
   for (int i = 0; i < m; ++i) {
     g1[i] = r[i].v[0];  // Gamma_p p'
     g2[i] = r[i].v[1];  // Gamma_p p''
@@ -329,19 +342,28 @@ void implicit_bem_derivatives(const ControllerModel& model, const SensorReading&
     qda[j].v.setZero();
     v[j].v.setZero();
   }
-  for (int i = 0; i < m; ++i) qu[i] = Jet2(d.qe_solve[i], i);
-  bem_residual(robot, d.residual_ws.get(), qa, qu, qda, v, r);
+  MatNd Gu(m, m);  // Gamma_u = dGamma/dq_u
+  for (int c0 = 0; c0 < m; c0 += 2) {
+    for (int i = 0; i < m; ++i) qu[i] = Jet2(d.qe_solve[i]);
+    qu[c0].v[0] = 1.0;
+    if (c0 + 1 < m) qu[c0 + 1].v[1] = 1.0;
+    bem_residual(robot, d.residual_ws.get(), qa, qu, qda, v, r);
+    for (int i = 0; i < m; ++i) {
+      Gu(i, c0) = r[i].v[0];
+      if (c0 + 1 < m) Gu(i, c0 + 1) = r[i].v[1];
+    }
+  }
   // qdot_u^e = -Gamma_u^-1 Gamma_p p', qddot_u^e = -Gamma_u^-1 Gamma_p p''
   bool ok = true;
   if (m == 1) {
-    const double gu = r[0].v[0];
+    const double gu = Gu(0, 0);
     ok = std::abs(gu) > 1e-12 && std::isfinite(gu);
     if (ok) {
       d.qe_dot[0] = -g1[0] / gu;
       d.qe_ddot[0] = -g2[0] / gu;
     }
-  } else {
-    const double a = r[0].v[0], b = r[0].v[1], c = r[1].v[0], e = r[1].v[1];
+  } else if (m == 2) {
+    const double a = Gu(0, 0), b = Gu(0, 1), c = Gu(1, 0), e = Gu(1, 1);
     const double det = a * e - b * c, scale = std::abs(a * e) + std::abs(b * c);
     ok = std::isfinite(det) && std::abs(det) > 1e-12 * scale && scale > 0.0;
     if (ok) {
@@ -349,6 +371,13 @@ void implicit_bem_derivatives(const ControllerModel& model, const SensorReading&
       d.qe_dot[1] = -(a * g1[1] - c * g1[0]) / det;
       d.qe_ddot[0] = -(e * g2[0] - b * g2[1]) / det;
       d.qe_ddot[1] = -(a * g2[1] - c * g2[0]) / det;
+    }
+  } else {
+    const Eigen::FullPivLU<MatNd> lu(Gu);
+    ok = Gu.allFinite() && lu.rank() == m;
+    if (ok) {
+      d.qe_dot = -lu.solve(Eigen::Map<const VecNd>(g1, m));
+      d.qe_ddot = -lu.solve(Eigen::Map<const VecNd>(g2, m));
     }
   }
   if (!ok || !d.qe_dot.allFinite() || !d.qe_ddot.allFinite()) {

@@ -130,6 +130,11 @@ RobotDescription read(const ConfigReader& r) {
   }
   if (d.num_actuated == 0) r.fail("joints", "no joint is actuated (set actuated: true on the first n joints)");
   if (!unactuated_seen) r.fail("joints", "every joint is actuated: peic controls underactuated robots (m >= 1)");
+  const int num_unactuated = static_cast<int>(joints.size()) - d.num_actuated;
+  if (num_unactuated > d.num_actuated)
+    r.fail("joints", std::to_string(num_unactuated) + " unactuated joints but " + std::to_string(d.num_actuated) +
+                         " actuated: the EIC needs n >= m (the inputs reach every unactuated joint through "
+                         "D_ua, rank m, eq. (5))");
   // The drives share one gain (the physical model divides its equation by it, physical_model.hpp).
   for (const DriveParameters& p : d.drives)
     if (p.gain != d.drives.front().gain)

@@ -9,7 +9,9 @@ diverges (uncontrolled p_a2). Also checks the files the issue asks for.
 """
 
 import argparse
+import csv
 import json
+import math
 import os
 import subprocess
 import sys
@@ -87,6 +89,17 @@ class Experiment(unittest.TestCase):
         self.assertGreater(b["e_bound"], 0.0)
         self.assertIn("L1", b["method"])
         self.assertTrue(os.path.exists(os.path.join(self.tmp, "leg", b["csv"])))
+
+    def test_leg_runs_carry_the_controllers_p_a_of_eq_8(self):
+        # p_a = V^T q_a with V orthogonal: |p_a| = |q_a| row by row (the controller's measured q_a)
+        for key in (("peic-gp", "leg"), ("eic-gp", "leg")):
+            run = self.results["leg"][key]
+            with open(os.path.join(self.tmp, "leg", run["csv"])) as f:
+                rows = list(csv.DictReader(f))
+            self.assertGreater(len(rows), 100)
+            for r in rows:
+                qa = math.hypot(float(r["q_meas1"]), float(r["q_meas2"]))
+                self.assertAlmostEqual(math.hypot(float(r["pa1"]), float(r["pa2"])), qa, delta=1e-9 * (1 + qa))
 
 
 if __name__ == "__main__":

@@ -74,7 +74,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/apps/cli.cmake)
 # Robots described as data (test/data/robots/): the programs run them unchanged.
 foreach(t cartpole_physical_eic_tracks_and_balances_20s pendubot_physical_eic_tracks_and_balances_20s
           cartpole_gp_eic_beats_the_physical_model pendubot_gp_eic_beats_the_physical_model
-          tutorial_commands_run_as_written
+          tutorial_commands_run_as_written the_papers_robots_as_data_run_as_the_built_ins
           no_source_file_names_the_test_robots)
   add_test(NAME robots.${t}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/robots_test.py

@@ -123,8 +123,11 @@ class RobotAsData(unittest.TestCase):
     def test_tutorial_commands_run_as_written(self):
         # docs/new-robot.md: every "$ " command of its shell blocks, from the repository root, with
         # /tmp/cartpole a fresh directory and build/apps this build's programs; each must succeed, and
-        # each "  |e_" statistics line the page shows must be what the command prints (lockstep runs
-        # are deterministic; the page's timings are not compared)
+        # each "  |e_" statistics line the page shows must be what the command prints: exactly for a
+        # run without a GP (lockstep runs are deterministic on any x86-64 host), and for a run with a
+        # GP model number by number within 20 % or one unit of the page's last digit (its GP kernels
+        # are chosen for the CPU and differ by rounding, README "GP runs"; the page's timings are not
+        # compared)
         doc = pathlib.Path(ARGS.repo, "docs", "new-robot.md").read_text()
         blocks, block, fence = [], None, False
         for line in doc.splitlines():
@@ -153,10 +156,44 @@ class RobotAsData(unittest.TestCase):
                     self.assertEqual(p.returncode, 0, f"{line}\n{p.stdout}{p.stderr}")
                     printed = (p.stdout + p.stderr).splitlines()
                     for want in shown:
-                        if want.startswith("  |e_"):
+                        if not want.startswith("  |e_"):
+                            continue
+                        if "--gp-model" not in cmd:
                             self.assertIn(want, printed, f"{line}: the page shows a line the command did not print")
+                            continue
+                        label = want.split("=")[0]
+                        got = [x for x in printed if x.split("=")[0] == label]
+                        self.assertEqual(len(got), 1, f"{line}: printed no single {label.strip()} line:\n" + "\n".join(printed))
+                        nums = lambda text: re.findall(r"\d+\.\d+", text)
+                        page, now = nums(want), nums(got[0])
+                        self.assertEqual(len(page), len(now), f"{want}\n{got[0]}")
+                        for a, b in zip(page, now):
+                            unit = 10.0 ** -len(a.split(".")[1])  # one unit of the page's last digit
+                            self.assertLessEqual(abs(float(b) - float(a)), max(0.20 * float(a), unit * 1.0001),
+                                                 f"{line}: the page shows {want!r}, the command printed {got[0]!r}")
+                        print(f"page {want.strip()!r}, here {got[0].strip()!r}")
                     ran += 1
             self.assertGreaterEqual(ran, 6)
+
+    def test_the_papers_robots_as_data_run_as_the_built_ins(self):
+        # models/<robot>/robot.yaml in place of `robot: furuta|leg`, with the experiment file's
+        # plant, input limits, balance limit and encoders left to the robot file: the same run
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, robot in (("furuta_eic_physical", "furuta"), ("leg_peic_physical", "leg")):
+                text = pathlib.Path(ARGS.repo, "configs", name + ".yaml").read_text()
+                data = text.replace(f"robot: {robot}\n", f"robot: {ARGS.repo}/models/{robot}/robot.yaml\n")
+                data = re.sub(r"\nplant:\n(  .*\n)+", "\n", data)
+                data = re.sub(r"\n(input_limits|balance_loss_limit):.*", "", data)
+                data = re.sub(r"\nsensors:\n(  .*\n?)+", "\nsensors:\n  noise_std: 0.0\n  seed: 1\n", data)
+                for key in ("plant:", "input_limits", "balance_loss_limit", "counts_per_rev", f"robot: {robot}\n"):
+                    self.assertNotIn(key, data)
+                cfg = os.path.join(tmp, name + ".yaml")
+                pathlib.Path(cfg).write_text(data)
+                a, b = os.path.join(tmp, name + ".builtin.csv"), os.path.join(tmp, name + ".file.csv")
+                for config, path in ((os.path.join(ARGS.repo, "configs", name + ".yaml"), a), (cfg, b)):
+                    rc, out = run_closed_loop(config, path, "--duration", "5")
+                    self.assertEqual(rc, 0, out)
+                self.assertEqual(pathlib.Path(a).read_bytes(), pathlib.Path(b).read_bytes(), name)
 
     def test_no_source_file_names_the_test_robots(self):
         pattern = re.compile(r"cart[-_ ]?pole|pendubot", re.IGNORECASE)

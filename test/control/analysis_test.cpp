@@ -63,6 +63,46 @@ TEST(Svd, SecondColumnOfVSpansTheKernel) {
   EXPECT_NEAR(pa.norm(), q.head(2).norm(), 1e-12);  // V orthogonal
 }
 
+// The sign convention makes p_a a continuous time series: along a path of the leg, V_1 is
+// Dbar_ua^T / |Dbar_ua| (its entries sum >= 0 here), V_2 its rotation by +90 degrees (det V = +1),
+// and D_ua = U Lambda V^T still holds.
+TEST(Svd, SignsAreFixedAlongAPath) {
+  NominalLeg m;
+  VecNd q(3);
+  Eigen::VectorXd last;
+  for (int k = 0; k <= 100; ++k) {
+    const double s = 0.01 * k;
+    q << 0.5 * std::sin(3 * s), -0.4 + 0.8 * s, 0.3 * std::cos(2 * s);
+    const CouplingSvd svd = coupling_svd(m, q);
+    MatNd D;
+    m.mass(q, D);
+    const Eigen::MatrixXd Dua = D.block(2, 0, 1, 2);
+    const Eigen::Vector2d v1 = Dua.row(0).transpose() / Dua.norm();
+    EXPECT_LT((svd.V.col(0) - v1).norm(), 1e-12) << k;
+    EXPECT_LT((svd.V.col(1) - Eigen::Vector2d(-v1[1], v1[0])).norm(), 1e-12) << k;
+    Eigen::MatrixXd Lambda = Eigen::MatrixXd::Zero(1, 2);
+    Lambda(0, 0) = svd.sigma[0];
+    EXPECT_LT((svd.U * Lambda * svd.V.transpose() - Dua).norm(), 1e-12) << k;
+    const Eigen::VectorXd pa = actuated_in_svd_coordinates(m, q);
+    if (k > 0) {
+      EXPECT_LT((pa - last).norm(), 0.05) << k;  // no sign flip between neighbouring states
+    }
+    last = pa;
+  }
+  // m = 2 of n = 3: each row-space column sums >= 0, det V = +1, and U Lambda V^T = D_ua
+  Eigen::MatrixXd Dua(2, 3);
+  Dua << 0.3, -0.5, 0.1, -0.2, 0.1, 0.4;
+  const CouplingSvd svd = coupling_svd(Dua);
+  EXPECT_GE(svd.V.col(0).sum(), 0.0);
+  EXPECT_GE(svd.V.col(1).sum(), 0.0);
+  EXPECT_NEAR(svd.V.determinant(), 1.0, 1e-12);
+  EXPECT_LE(svd.sigma[0], svd.sigma[1]);
+  Eigen::MatrixXd Lambda = Eigen::MatrixXd::Zero(2, 3);
+  Lambda.leftCols(2) = svd.sigma.asDiagonal();
+  EXPECT_LT((svd.U * Lambda * svd.V.transpose() - Dua).norm(), 1e-12);
+  EXPECT_LT((Dua * svd.V.col(2)).norm(), 1e-12);
+}
+
 TEST(Lemma1, BoundScalesWithStd) {
   const double k = lemma1_kappa(1.0, 0.5, 1e-3, 400, 0.95);
   EXPECT_GT(k, std::sqrt(2.0));

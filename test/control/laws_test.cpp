@@ -69,6 +69,50 @@ SensorReading reading(const VecNd& q, const VecNd& qd, double t) {
 }
 
 // Ramp-in (configs reference_ramp_s): starts at rest, derivatives consistent, exact after T_r.
+// n = m = 3, the most unactuated coordinates kMaxDof allows with n >= m: three S^n1
+// side by side. One pair's reference per actuated coordinate (phases differ).
+SumOfSines triple_reference(int i) { return SumOfSines{0.0, {{0.5 + 0.1 * i, 1.0 + 0.3 * i, 0.4 * i}}}; }
+
+ControllerConfig triple_config() {
+  ControllerConfig c = furuta_config();
+  c.reference = Trajectory({triple_reference(0), triple_reference(1), triple_reference(2)});
+  for (auto* g : {&c.gains.kp1, &c.gains.kd1, &c.gains.kp2, &c.gains.kd2}) *g = {(*g)[0], (*g)[0], (*g)[0]};
+  c.u_max = VecNd::Constant(3, 10.0);
+  c.balance_coords = {0, 1, 2};
+  return c;
+}
+
+std::unique_ptr<BalanceController> make_law(int law, const RobotModel& rm, const ControllerConfig& cfg) {
+  if (law == 0) return std::make_unique<EicController>(rm, cfg);
+  return std::make_unique<PeicController>(rm, cfg);
+}
+
+// A residual whose unactuated mean depends on the actuated accelerations, as the
+// learned H_u^e does on the data manifold: mu_u = sum_j c_j qdd_aj + a sin(q_u)
+// + b sin(qdd_a0) (b: a nonlinear term so Newton needs several iterations);
+// mu_a = 0.3 qdd_a.
+struct SlopedResidual : ResidualModelImpl<SlopedResidual> {
+  int N, n;
+  std::vector<double> c;
+  double a, b;
+  SlopedResidual(int dof, int num_act, std::vector<double> slopes, double amp, double nl)
+      : N(dof), n(num_act), c(std::move(slopes)), a(amp), b(nl) {}
+  int dof() const override { return N; }
+  template <class T> T mean_channel_t(ResidualWorkspace&, int ch, const T* x) const {
+    using std::sin;
+    const T* qdd = x + 2 * N;
+    if (ch < n) return 0.3 * qdd[ch];
+    T r = a * sin(x[ch]) + b * sin(qdd[0]);
+    for (int j = 0; j < n; ++j) r += c[j] * qdd[j];
+    return r;
+  }
+  void predict(ResidualWorkspace& ws, const double* x, VecNd& mean, VecNd& var) const noexcept override {
+    mean.resize(N);
+    var.setConstant(N, 0.01);
+    for (int ch = 0; ch < N; ++ch) mean[ch] = mean_channel_t(ws, ch, x);
+  }
+};
+
 TEST(Trajectory, RampInStartsAtRestAndEndsOnTheReference) {
   const Trajectory plain = leg_config().reference;
   Trajectory tr = plain;
@@ -156,6 +200,49 @@ TEST(Bem, ClosedFormEquilibriumOfFurutaN1) {
 // derivative: implicit -- qdot_u^e = -Gamma_u^-1 Gamma_p p' (controller.hpp) is the time derivative of
 // the BEM along a motion on which qdd_a = v^ext holds: here the exact solution of the external error
 // dynamics e'' = -kp1 e - kd1 e' (constant gains: no residual), in and after the reference ramp.
+// A state on the external loop's exact error dynamics e'' + kd e' + kp e = 0, so that
+// qdd_a = v^ext: q_a = q_a^d + e(t); q_u, qd_u as given (Gamma ignores qd_u). Then the
+// controller's BEM estimate at t - h and t + h (fresh steps), for a central difference.
+struct ExternalLoopPath {
+  const ControllerConfig& cfg;
+  double kp, kd;
+  std::vector<double> e0, ed0, qu, qdu;
+  void state(double t, VecNd& q, VecNd& qd) const {
+    const int n = static_cast<int>(e0.size()), m = static_cast<int>(qu.size());
+    const double sig = 0.5 * kd, w = std::sqrt(kp - sig * sig);
+    VecNd r, rd, rdd;
+    cfg.reference.eval(t, r, rd, rdd);
+    q.resize(n + m);
+    qd.resize(n + m);
+    for (int i = 0; i < n; ++i) {
+      const double A = e0[i], B = (ed0[i] + sig * e0[i]) / w, ex = std::exp(-sig * t);
+      const double cs = std::cos(w * t), sn = std::sin(w * t);
+      q[i] = r[i] + ex * (A * cs + B * sn);
+      qd[i] = rd[i] + ex * ((B * w - sig * A) * cs - (A * w + sig * B) * sn);
+    }
+    for (int i = 0; i < m; ++i) {
+      q[n + i] = qu[i];
+      qd[n + i] = qdu[i];
+    }
+  }
+  /// Steps c (reset first) at t; the BEM estimates at t -+ h into before / after. False if a solve failed.
+  bool step_around(BalanceController& c, double t, double h, VecNd& before, VecNd& after) const {
+    VecNd q, qd;
+    Command out;
+    for (double tk : {t - h, t + h}) {
+      state(tk, q, qd);
+      c.reset();
+      c.step(reading(q, qd, tk), tk, out);
+      if (!c.data().bem.ok) return false;
+      (tk < t ? before : after) = c.data().qe_solve;
+    }
+    state(t, q, qd);
+    c.reset();
+    c.step(reading(q, qd, t), t, out);
+    return c.data().bem.ok;
+  }
+};
+
 TEST(Bem, ImplicitDerivativeIsTheDerivativeOfTheBemAlongTheExternalLoop) {
   LegNominal model(1.0);  // top gravity 1 N m: |theta3^e| < 0.3 rad along this reference
   RobotModel rm(model);
@@ -164,38 +251,12 @@ TEST(Bem, ImplicitDerivativeIsTheDerivativeOfTheBemAlongTheExternalLoop) {
   cfg.bem_derivative = BemDerivative::kImplicit;
   cfg.bem.time_budget_s = 0;  // deterministic
   PeicController c(rm, cfg);
-  const double kp = 15, kd = 3, sig = 0.5 * kd, w = std::sqrt(kp - sig * sig);
-  const double e0[2] = {0.1, 0.05}, ed0[2] = {-0.2, 0.3};
-  auto state = [&](double t, VecNd& q, VecNd& qd) {  // q_a = q_a^d + e, q_u arbitrary (Gamma ignores it)
-    VecNd r, rd, rdd;
-    cfg.reference.eval(t, r, rd, rdd);
-    q.resize(3);
-    qd.resize(3);
-    for (int i = 0; i < 2; ++i) {
-      const double A = e0[i], B = (ed0[i] + sig * e0[i]) / w, ex = std::exp(-sig * t);
-      const double cs = std::cos(w * t), sn = std::sin(w * t);
-      q[i] = r[i] + ex * (A * cs + B * sn);
-      qd[i] = rd[i] + ex * ((B * w - sig * A) * cs - (A * w + sig * B) * sn);
-    }
-    q[2] = 0.02;
-    qd[2] = -0.1;
-  };
+  const ExternalLoopPath path{cfg, 15, 3, {0.1, 0.05}, {-0.2, 0.3}, {0.02}, {-0.1}};
   const double h = 1e-4;
   for (double t : {0.4, 0.75, 1.7}) {
-    VecNd q, qd;
-    Command out;
-    double qe[3];
-    for (int k = -1; k <= 1; ++k) {
-      state(t + k * h, q, qd);
-      c.reset();
-      c.step(reading(q, qd, t + k * h), t + k * h, out);
-      ASSERT_TRUE(c.data().bem.ok);
-      qe[k + 1] = c.data().qe_solve[0];
-    }
-    state(t, q, qd);
-    c.reset();
-    c.step(reading(q, qd, t), t, out);
-    EXPECT_NEAR(c.data().qe_dot[0], (qe[2] - qe[0]) / (2 * h), 1e-5 * (1 + std::abs(c.data().qe_dot[0]))) << t;
+    VecNd before, after;
+    ASSERT_TRUE(path.step_around(c, t, h, before, after)) << t;
+    EXPECT_NEAR(c.data().qe_dot[0], (after[0] - before[0]) / (2 * h), 1e-5 * (1 + std::abs(c.data().qe_dot[0]))) << t;
     EXPECT_GT(std::abs(c.data().qe_dot[0]), 1e-3) << t;
     EXPECT_EQ(c.data().implicit_failures, 0);
   }
@@ -416,6 +477,18 @@ TEST(Controller, StepDoesNotAllocate) {
   qd2 << 0.3, -0.1;
   q3 << 0.1, 0.2, -0.05;
   qd3 << 0.2, -0.1, 0.3;
+  // n = m = 3: the m = 3 BEM solve, the Newton solve of three rows, the implicit derivative
+  test::TripleFuruta tm(0.004);
+  SlopedResidual tres(6, 3, {-0.03, 0.01, 0.02}, -0.5, 0.002);
+  RobotModel trm(tm, &tres);
+  ControllerConfig triple_imp = triple_config();
+  triple_imp.bem_derivative = BemDerivative::kImplicit;
+  EicController e4(trm, triple_config());
+  PeicController p4(trm, triple_imp);
+  VecNd q6(6), qd6(6);
+  q6 << 0.1, -0.1, 0.2, 0.02, -0.01, 0.03;
+  qd6 << 0.3, 0.1, -0.2, -0.1, 0.05, 0.1;
+  const SensorReading s6 = reading(q6, qd6, 0.1);
   const SensorReading s2 = reading(q2, qd2, 0.1), s3 = reading(q3, qd3, 0.1);
   Command out;
   out.u.resize(2);
@@ -428,6 +501,8 @@ TEST(Controller, StepDoesNotAllocate) {
     e2.step(s3, 0.1 + 0.005 * k, out);
     p2.step(s3, 0.1 + 0.005 * k, out);
     p3.step(s3, 0.1 + 0.005 * k, out);
+    e4.step(s6, 0.1 + 0.0025 * k, out);
+    p4.step(s6, 0.1 + 0.0025 * k, out);
   }
   Eigen::internal::set_is_malloc_allowed(true);
   const std::uint64_t allocs = alloc_counter::thread_count() - allocs_before;
@@ -462,6 +537,9 @@ TEST(Controller, StepDoesNotAllocate) {
   EXPECT_EQ(e2.data().steps, 10);
   EXPECT_EQ(p3.data().implicit_failures, 0);
   EXPECT_NE(p3.data().qe_ddot[0], 0.0);
+  EXPECT_EQ(p4.data().implicit_failures, 0);
+  EXPECT_EQ(p4.data().bem_failures + e4.data().bem_failures, 0);
+  EXPECT_EQ(p4.data().gp_solve_failures + e4.data().gp_solve_failures, 0);
   EXPECT_TRUE(out.u.allFinite());
 }
 
@@ -523,34 +601,27 @@ TEST(Controller, RejectsInconsistentConfig) {
   cfg = leg_config();
   cfg.gains.kp1.pop_back();
   EXPECT_THROW(EicController(rm, cfg), std::invalid_argument);
+  // m > n: D_ua (m x n) cannot have rank m, eq. (5)
+  struct OneActuated : LegNominal {
+    int num_actuated() const override { return 1; }
+  } one_actuated;
+  RobotModel rm1(one_actuated);
+  cfg = leg_config();
+  cfg.reference = Trajectory({SumOfSines{0.0, {{0.5, 1.0, 0.0}}}});
+  cfg.gains.kp1.pop_back();
+  cfg.gains.kd1.pop_back();
+  cfg.gains.kp2.push_back(cfg.gains.kp2[0]);
+  cfg.gains.kd2.push_back(cfg.gains.kd2[0]);
+  cfg.u_max = VecNd::Constant(1, 50.0);
+  try {
+    EicController c(rm1, cfg);
+    ADD_FAILURE() << "n = 1 < m = 2 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("at least as many actuated as unactuated"), std::string::npos) << e.what();
+  }
 }
 
 
-// A residual whose unactuated mean depends on the actuated accelerations, as the
-// learned H_u^e does on the data manifold: mu_u = sum_j c_j qdd_aj + a sin(q_u)
-// + b sin(qdd_a0) (b: a nonlinear term so Newton needs several iterations);
-// mu_a = 0.3 qdd_a.
-struct SlopedResidual : ResidualModelImpl<SlopedResidual> {
-  int N, n;
-  std::vector<double> c;
-  double a, b;
-  SlopedResidual(int dof, int num_act, std::vector<double> slopes, double amp, double nl)
-      : N(dof), n(num_act), c(std::move(slopes)), a(amp), b(nl) {}
-  int dof() const override { return N; }
-  template <class T> T mean_channel_t(ResidualWorkspace&, int ch, const T* x) const {
-    using std::sin;
-    const T* qdd = x + 2 * N;
-    if (ch < n) return 0.3 * qdd[ch];
-    T r = a * sin(x[ch]) + b * sin(qdd[0]);
-    for (int j = 0; j < n; ++j) r += c[j] * qdd[j];
-    return r;
-  }
-  void predict(ResidualWorkspace& ws, const double* x, VecNd& mean, VecNd& var) const noexcept override {
-    mean.resize(N);
-    var.setConstant(N, 0.01);
-    for (int ch = 0; ch < N; ++ch) mean[ch] = mean_channel_t(ws, ch, x);
-  }
-};
 
 // The Furuta S^n2 situation (Dbar_ua = +0.01, learned dmu_u/dqdd_a ~ -0.03):
 // the fixed point on qdd diverges (ratio -3), Newton satisfies the row.
@@ -649,6 +720,134 @@ TEST(GpRowSolve, SingularRowFallsBackToLastCommand) {
   EXPECT_FALSE(c.data().gp_solve_ok);
   EXPECT_EQ(c.data().qdd_cmd[0], 0.0);  // the last qdd* (reset: 0)
   EXPECT_TRUE(out.u.allFinite());
+}
+
+// Decoupled, the m = 3 BEM solve (eq. (20)), its derivatives, the EIC/PEIC laws and the
+// Newton row solve must give each pair what a Furuta controller gives it alone.
+TEST(ManyUnactuated, ThreeDecoupledFurutasStepAsThreeFurutas) {
+  test::TripleFuruta triple;
+  FurutaN1 one;
+  test::FakeResidual res6(6, 0.1, 0.01, 0.02), res2(2, 0.1, 0.01, 0.02);
+  int cases = 0;
+  for (bool with_residual : {false, true}) {
+    const RobotModel rm6(triple, with_residual ? &res6 : nullptr), rm2(one, with_residual ? &res2 : nullptr);
+    for (BemDerivative der : {BemDerivative::kFiltered, BemDerivative::kReference, BemDerivative::kImplicit}) {
+      for (int law = 0; law < 2; ++law) {
+        ControllerConfig cfg6 = triple_config();
+        cfg6.bem_derivative = der;
+        std::unique_ptr<BalanceController> c6 = make_law(law, rm6, cfg6), c2[3];
+        for (int i = 0; i < 3; ++i) {
+          ControllerConfig cfg2 = furuta_config();
+          cfg2.bem_derivative = der;
+          cfg2.reference = Trajectory({triple_reference(i)});
+          c2[i] = make_law(law, rm2, cfg2);
+        }
+        const std::string what = std::string(law == 0 ? "EIC" : "PEIC") + (with_residual ? " + residual" : "") +
+                                 " derivative " + std::to_string(int(der));
+        for (int k = 0; k < 40; ++k) {
+          const double t = 0.3 + 0.0025 * k;
+          VecNd q6(6), qd6(6), q2(2), qd2(2);
+          for (int i = 0; i < 3; ++i) {
+            q6[i] = 0.2 * std::sin(3 * t + i);
+            qd6[i] = 0.6 * std::cos(3 * t + i);
+            q6[3 + i] = 0.02 * std::cos(5 * t + 0.5 * i);
+            qd6[3 + i] = -0.1 * std::sin(5 * t + 0.5 * i);
+          }
+          Command out6, out2;
+          c6->step(reading(q6, qd6, t), t, out6);
+          ASSERT_TRUE(c6->data().bem.ok) << what << " step " << k;
+          for (int i = 0; i < 3; ++i) {
+            q2 << q6[i], q6[3 + i];
+            qd2 << qd6[i], qd6[3 + i];
+            c2[i]->step(reading(q2, qd2, t), t, out2);
+            const double u = out2.u_unsaturated[0];
+            ASSERT_NEAR(out6.u_unsaturated[i], u, 1e-8 * (1 + std::abs(u))) << what << " step " << k << " pair " << i;
+            ASSERT_NEAR(c6->data().qe[i], c2[i]->data().qe[0], 1e-10) << what << " step " << k << " pair " << i;
+            ASSERT_NEAR(c6->data().qe_dot[i], c2[i]->data().qe_dot[0], 1e-7) << what << " step " << k << " pair " << i;
+          }
+        }
+        EXPECT_EQ(c6->data().bem_failures, 0) << what;
+        EXPECT_EQ(c6->data().implicit_failures, 0) << what;
+        EXPECT_EQ(c6->data().gp_solve_failures, 0) << what;
+        ++cases;
+      }
+    }
+  }
+  EXPECT_EQ(cases, 12);
+}
+
+// Coupled (Dbar_uu and Dbar_ua full): Gamma(qhat_u^e) = 0 at the estimate, and the implicit
+// derivative is the derivative of the estimate along a state that obeys the external loop.
+TEST(ManyUnactuated, CoupledBemSolvesEq20AndItsImplicitDerivativeIsExact) {
+  test::TripleFuruta model(0.004);
+  RobotModel rm(model);
+  ControllerConfig cfg = triple_config();
+  cfg.reference.set_ramp(1.0);
+  cfg.bem_derivative = BemDerivative::kImplicit;
+  PeicController c(rm, cfg);
+  const ExternalLoopPath path{cfg, 10, 3, {0.1, 0.05, -0.08}, {-0.2, 0.3, 0.1}, {0.01, 0.02, 0.03}, {-0.1, -0.1, -0.1}};
+  const double h = 1e-4;
+  for (double t : {0.4, 0.75, 1.7}) {
+    VecNd before, after, q, qd;
+    ASSERT_TRUE(path.step_around(c, t, h, before, after)) << t;
+    path.state(t, q, qd);
+    const ControllerData& d = c.data();
+    // eq. (20) independently: [Dbar_ua v^ext + Hbar]_u at (q_a, qhat_u^e), qd_u = 0
+    VecNd qb = q, qdb = qd, H;
+    MatNd D;
+    qb.tail(3) = d.qe_solve;
+    qdb.tail(3).setZero();
+    model.mass(qb, D);
+    model.bias(qb, qdb, H);
+    const VecNd gamma = H.tail(3) + D.block(3, 0, 3, 3) * d.v_ext;
+    EXPECT_LT(gamma.cwiseAbs().maxCoeff(), 1e-10) << t;
+    for (int i = 0; i < 3; ++i) {
+      const double fd = (after[i] - before[i]) / (2 * h);
+      EXPECT_NEAR(d.qe_dot[i], fd, 1e-5 * (1 + std::abs(fd))) << t << " coordinate " << i;
+      EXPECT_GT(std::abs(d.qe_dot[i]), 1e-3) << t << " coordinate " << i;
+    }
+    EXPECT_EQ(d.implicit_failures, 0);
+  }
+}
+
+// Coupled, with a residual whose rows depend on qdd: the Newton solve satisfies all three
+// unactuated rows at the returned qdd* (EIC: three unknowns qdd_a; PEIC: qdd_au = qdd_a).
+TEST(ManyUnactuated, NewtonSatisfiesThreeCoupledRows) {
+  test::TripleFuruta model(0.004);
+  SlopedResidual res(6, 3, {-0.03, 0.01, 0.02}, -0.5, 0.002);
+  const std::unique_ptr<ResidualWorkspace> res_ws = res.make_workspace();
+  RobotModel rm(model, &res);
+  for (int law = 0; law < 2; ++law) {
+    ControllerConfig cfg = triple_config();
+    cfg.u_max = VecNd::Constant(3, 1e9);
+    std::unique_ptr<BalanceController> c = make_law(law, rm, cfg);
+    for (int k = 0; k < 20; ++k) {
+      const double t = 0.0025 * k;
+      VecNd q(6), qd(6);
+      for (int i = 0; i < 3; ++i) {
+        q[i] = 0.2 * std::sin(3 * t + i);
+        qd[i] = 0.6 * std::cos(3 * t + i);
+        q[3 + i] = 0.02 * std::cos(5 * t + i);
+        qd[3 + i] = -0.1 * std::sin(5 * t + i);
+      }
+      Command out;
+      c->step(reading(q, qd, t), t, out);
+      const ControllerData& d = c->data();
+      ASSERT_TRUE(d.gp_solve_ok) << law << " step " << k;
+      MatNd D;
+      VecNd H;
+      model.mass(q, D);
+      model.bias(q, qd, H);
+      double x[18];
+      for (int i = 0; i < 6; ++i) x[i] = q[i], x[6 + i] = qd[i], x[12 + i] = d.qdd_cmd[i];
+      for (int i = 3; i < 6; ++i) {
+        const double g = D.row(i).dot(d.qdd_cmd) + H[i] + res.mean_channel(*res_ws, i, x);
+        EXPECT_LT(std::abs(g), 1e-9) << law << " step " << k << " row " << i;
+      }
+      EXPECT_TRUE(d.qdd_cmd.tail(3).isApprox(d.v_u_int, 1e-12));
+    }
+    EXPECT_EQ(c->data().gp_solve_failures, 0);
+  }
 }
 
 // The BEM budget is measured in thread CPU time, checked once per cost

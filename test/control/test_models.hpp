@@ -1,6 +1,7 @@
 // Analytic models for the control tests (test-only): the paper's nominal
 // models S^n1, S^n2 (Furuta) and the leg nominal (Sec. V), a catalog-value
-// Furuta rigid-body model in voltage units, and a fake residual model.
+// Furuta rigid-body model in voltage units, three S^n1 side by side (n = m = 3)
+// and a fake residual model.
 #pragma once
 
 #include <cmath>
@@ -88,6 +89,36 @@ struct FurutaCatalog : DynamicsModelImpl<FurutaCatalog> {
     const double J2 = Jp + mp * lp * lp;
     H[0] = (2.0 * J2 * s2 * c2 * qd[0] * qd[1] + mp * Lr * lp * s2 * qd[1] * qd[1] + b1 * qd[0]) / Kv + Ke * qd[0];
     H[1] = (-J2 * s2 * c2 * qd[0] * qd[0] - mp * g * lp * s2 + b2 * qd[1]) / Kv;
+  }
+};
+
+/// Three S^n1 Furutas side by side (n = m = 3, q = (theta1_1..3, theta2_1..3)), with an
+/// optional coupling: Dbar_uu gains k cos(theta2_i - theta2_j) off the diagonal and Dbar_ua
+/// k cos(theta2_i) off the diagonal. With k = 0 each pair (theta1_i, theta2_i) is one S^n1.
+struct TripleFuruta : DynamicsModelImpl<TripleFuruta> {
+  double k = 0.0;
+  TripleFuruta() = default;
+  explicit TripleFuruta(double coupling) : k(coupling) {}
+  int dof() const override { return 6; }
+  int num_actuated() const override { return 3; }
+  std::string name() const override { return "triple-furuta-test"; }
+  template <class T> void massT(const VecN<T>& q, MatN<T>& D) const {
+    D.setZero(6, 6);
+    for (int i = 0; i < 3; ++i) {
+      const T c2 = cos(q[3 + i]);
+      D(i, i) = T(0.05);
+      D(i, 3 + i) = D(3 + i, i) = -0.02 * c2;
+      D(3 + i, 3 + i) = T(0.02);
+      for (int j = 0; j < 3; ++j) {
+        if (j == i) continue;
+        D(3 + i, 3 + j) = k * cos(q[3 + i] - q[3 + j]);
+        D(3 + i, j) = D(j, 3 + i) = k * c2;
+      }
+    }
+  }
+  template <class T> void biasT(const VecN<T>& q, const VecN<T>&, VecN<T>& H) const {
+    H.setZero(6);
+    for (int i = 0; i < 3; ++i) H[3 + i] = -sin(q[3 + i]);
   }
 };
 

@@ -1,5 +1,5 @@
 // The robot file (a robot described as data): the two test robots load with
-// every field; each kind of mistake is refused with the file, the key path and
+// every field; the paper's robots' files are the built-in robots; each kind of mistake is refused with the file, the key path and
 // what to do; an experiment file names a robot file and takes its defaults.
 #include <gtest/gtest.h>
 
@@ -85,6 +85,27 @@ TEST_F(TempDirTest, DcMotorDriveEqualsTheCatalogDrive) {
   EXPECT_DOUBLE_EQ(d.encoder_resolution[0], 0.0);  // no encoder given: not quantized
 }
 
+// The paper's two robots are data too: models/<robot>/robot.yaml is the built-in robot.
+TEST(RobotFile, PaperRobotsAsDataAreTheBuiltIns) {
+  for (const char* name : {"furuta", "leg"}) {
+    const RobotDescription f = load_robot_file(PEIC_SOURCE_DIR "/models/" + std::string(name) + "/robot.yaml");
+    const RobotDescription b = robot_description(name);
+    EXPECT_EQ(f.joints, b.joints) << name;
+    EXPECT_EQ(f.num_actuated, b.num_actuated) << name;
+    EXPECT_EQ(f.joint_from_model, b.joint_from_model) << name;
+    EXPECT_EQ(f.model_from_joint, b.model_from_joint) << name;
+    ASSERT_EQ(f.drives.size(), b.drives.size()) << name;
+    for (std::size_t i = 0; i < f.drives.size(); ++i) {  // bit for bit
+      EXPECT_EQ(f.drives[i].gain, b.drives[i].gain) << name;
+      EXPECT_EQ(f.drives[i].back_emf, b.drives[i].back_emf) << name;
+      EXPECT_EQ(f.drives[i].armature, b.drives[i].armature) << name;
+      EXPECT_EQ(f.drives[i].damping, b.drives[i].damping) << name;
+    }
+    EXPECT_NE(f.urdf.find("models/" + std::string(name) + "/" + name + ".urdf"), std::string::npos) << f.urdf;
+    EXPECT_NE(f.mjcf.find("models/" + std::string(name) + "/" + name + ".xml"), std::string::npos) << f.mjcf;
+  }
+}
+
 class RobotFileErrors : public TempDirTest {
  protected:
   // The cart-pole's file with `from` replaced by `to`; loading it must fail naming the file and `key`.
@@ -120,6 +141,8 @@ TEST_F(RobotFileErrors, EachMistakeNamesItsKey) {
   // the actuated joints come first (model order), whatever their place in the chain
   expect_error("  - name: pole               # revolute, radians from upright\n",
                "  - name: pole\n    actuated: true\n    input_limit: 1\n", "every joint is actuated");
+  expect_error("  - name: pole               # revolute, radians from upright\n",
+               "  - name: pole\n  - name: second_pole\n", "joints: 2 unactuated joints but 1 actuated: the EIC needs n >= m");
   expect_error("name: cartpole\n", "name: cartpole\njoint_from_model: [[1, 0], [0, 0]]\n", "joint_from_model");  // singular
   expect_error("name: cartpole\n", "name: cartpole\njoint_from_model: [[1, 1], [0, 1]]\n", "joint_from_model");  // u would act on q_u
   expect_error("name: cartpole\n", "name: cartpole\njoint_from_model: [[1, 0]]\n", "joint_from_model: expected 2 rows");

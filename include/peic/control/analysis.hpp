@@ -18,14 +18,19 @@
 namespace peic::control {
 
 /// SVD of D_ua (m x n), eq. (7): D_ua = U Lambda V^T, singular values ascending as in the paper.
+/// The signs are fixed so that p_a = V^T q_a is a continuous time series: each row-space column of
+/// V (with its column of U) sums to >= 0, and det V = +1 through the last kernel column.
 struct CouplingSvd {
   Eigen::MatrixXd U;      ///< m x m
   Eigen::VectorXd sigma;  ///< m singular values, ascending
   Eigen::MatrixXd V;      ///< n x n; columns 1..m span the row space, m+1..n ker(D_ua)
 };
+CouplingSvd coupling_svd(const Eigen::MatrixXd& Dua);
 CouplingSvd coupling_svd(const DynamicsModel& model, const VecNd& q);
 /// p_a = V^T q_a, eq. (8), with V from D_ua at q.
 Eigen::VectorXd actuated_in_svd_coordinates(const DynamicsModel& model, const VecNd& q);
+/// p_a = V^T q_a, eq. (8), with V from the given D_ua (m x n).
+Eigen::VectorXd actuated_in_svd_coordinates(const Eigen::MatrixXd& Dua, const Eigen::VectorXd& qa);
 
 /// Verdicts of the nominal-model conditions of Sec. III-B over a sample of states.
 struct ConditionReport {

@@ -2,7 +2,7 @@
 //   qhat_u^e = argmin_{q_u} || Gamma(q_u; v^ext) ||,
 //   Gamma = Dbar_uu qdd_u + Dbar_ua v^ext + H_u^gp  at qd_u = qdd_u = 0,  eq. (4)
 // solved with Ceres' TinySolver (Levenberg-Marquardt) through
-// TinySolverAutoDiffFunction: fixed sizes (m = 1 or 2), no heap allocation,
+// TinySolverAutoDiffFunction: fixed sizes (m = 1, 2 or 3: n >= m and n + m <= kMaxDof), no heap allocation,
 // autodiff through the model's Jet overloads; the GP mean mu_u with its analytic
 // gradient in q_u (ResidualModel::mean_free: only q_u varies in one solve, the rest
 // of the kernel distances is computed once per solve).
@@ -33,6 +33,8 @@
 #include "peic/rt/periodic_clock.hpp"
 
 namespace peic::control {
+
+static_assert(kMaxDof / 2 <= 3, "solve_bem has a fixed-size solver for each m <= kMaxDof / 2 (n >= m)");
 
 struct BemOptions {
   int max_iterations = 20;
@@ -177,7 +179,7 @@ BemStatus solve_bem_fixed(const RobotModel& model, ResidualWorkspace* ws, const 
 
 }  // namespace detail
 
-/// Solve eq. (20) for the model's m = 1 or 2 unactuated coordinates. `qe`
+/// Solve eq. (20) for the model's m = 1, 2 or 3 unactuated coordinates. `qe`
 /// holds the warm start on entry and the estimate on success (unchanged on
 /// failure). `ws`: the residual model's workspace (model.residual()->make_workspace());
 /// with a residual model and no workspace the solve fails. Allocation-free, never throws.
@@ -187,6 +189,7 @@ inline BemStatus solve_bem(const RobotModel& model, ResidualWorkspace* ws, const
   switch (model.m()) {
     case 1: return detail::solve_bem_fixed<1>(model, ws, opt, q, qd, v_ext, qe);
     case 2: return detail::solve_bem_fixed<2>(model, ws, opt, q, qd, v_ext, qe);
+    case 3: return detail::solve_bem_fixed<3>(model, ws, opt, q, qd, v_ext, qe);
     default: return BemStatus{};  // rejected at controller setup
   }
 }

@@ -23,9 +23,10 @@
 
 namespace peic {
 
-/// Jet types used to autodifferentiate through a model (BEM solve, eq. (20)).
+/// Jet types used to autodifferentiate through a model (BEM solve, eq. (20), one per m = 1, 2, 3).
 using Jet1 = ceres::Jet<double, 1>;
 using Jet2 = ceres::Jet<double, 2>;
+using Jet3 = ceres::Jet<double, 3>;
 
 class DynamicsModel {
  public:
@@ -44,6 +45,8 @@ class DynamicsModel {
   virtual void bias(const VecN<Jet1>& q, const VecN<Jet1>& qd, VecN<Jet1>& H) const = 0;
   virtual void mass(const VecN<Jet2>& q, MatN<Jet2>& D) const = 0;
   virtual void bias(const VecN<Jet2>& q, const VecN<Jet2>& qd, VecN<Jet2>& H) const = 0;
+  virtual void mass(const VecN<Jet3>& q, MatN<Jet3>& D) const = 0;
+  virtual void bias(const VecN<Jet3>& q, const VecN<Jet3>& qd, VecN<Jet3>& H) const = 0;
 };
 
 /// CRTP helper: implements every virtual overload with Derived's templates.
@@ -61,6 +64,10 @@ class DynamicsModelImpl : public DynamicsModel {
   void mass(const VecN<Jet2>& q, MatN<Jet2>& D) const override { self().template massT<Jet2>(q, D); }
   void bias(const VecN<Jet2>& q, const VecN<Jet2>& qd, VecN<Jet2>& H) const override {
     self().template biasT<Jet2>(q, qd, H);
+  }
+  void mass(const VecN<Jet3>& q, MatN<Jet3>& D) const override { self().template massT<Jet3>(q, D); }
+  void bias(const VecN<Jet3>& q, const VecN<Jet3>& qd, VecN<Jet3>& H) const override {
+    self().template biasT<Jet3>(q, qd, H);
   }
 
  private:
