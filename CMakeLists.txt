@@ -12,6 +12,7 @@ endif()
 option(PEIC_BUILD_TESTS "Build the tests" ON)
 option(PEIC_BUILD_BENCH "Build the benchmarks" ON)
 option(PEIC_BUILD_APPS "Build the programs (needs MuJoCo and LCM)" ON)
+option(PEIC_BUILD_PYTHON "Build the Python bindings peic._peic (needs the programs; pybind11)" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
@@ -132,6 +133,9 @@ if(PEIC_BUILD_APPS)
   target_link_libraries(peic_lcm PUBLIC peic_lcm_types PkgConfig::LCM Eigen3::Eigen)
 
   add_subdirectory(apps)
+  if(PEIC_BUILD_PYTHON)
+    add_subdirectory(python)
+  endif()
 endif()
 
 # Heap-allocation counter (interposed malloc family) shared by tests and benchmarks.

@@ -23,6 +23,7 @@ endif()
 
 # Helpers shared by the programs: the command line's conventions, the JSON files.
 add_library(peic_cli STATIC common/cli.cpp common/summary_json.cpp)
+set_target_properties(peic_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)  # also in the Python module
 target_include_directories(peic_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(peic_cli PRIVATE

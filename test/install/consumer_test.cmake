@@ -29,3 +29,14 @@ foreach(demo firmware_demo loop_demo)
   endif()
   message(STATUS "${demo}: ${out}")
 endforeach()
+# the installed Python package: import peic from the prefix alone (not the build tree), and use it
+if(EXISTS ${PEIC_BINARY_DIR}/python/peic)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/lib/python3/dist-packages
+      /usr/bin/python3 -c "import peic, numpy; assert peic.__file__.startswith('${prefix}'), peic.__file__; \
+m = peic.nominal_model('furuta_n1', 'furuta'); print(peic.__version__, m.name, m.mass(numpy.zeros(2))[0, 0])"
+    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(rc)
+    message(FATAL_ERROR "import peic from the install tree failed (${rc}):\n${out}\n${err}")
+  endif()
+  message(STATUS "import peic (installed): ${out}")
+endif()

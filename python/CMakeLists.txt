@@ -1,0 +1,27 @@
+# The Python package peic: peic.launch (pure Python) and the compiled bindings peic._peic
+# (pybind11, Debian packages pybind11-dev and python3-pybind11). In the build tree the
+# package is assembled under build/python/peic: PYTHONPATH=build/python makes `import peic`
+# work without installing.
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+if(NOT Python3_FOUND)
+  message(FATAL_ERROR "Python 3 headers not found: install the Debian package python3-dev (scripts/setup), "
+                      "or configure with -DPEIC_BUILD_PYTHON=OFF")
+endif()
+find_package(pybind11 2.6 CONFIG QUIET)
+if(NOT pybind11_FOUND)
+  message(FATAL_ERROR "pybind11 not found: install the Debian packages pybind11-dev python3-pybind11 "
+                      "(scripts/setup), or configure with -DPEIC_BUILD_PYTHON=OFF")
+endif()
+
+set(PEIC_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "the build tree's Python package root")
+pybind11_add_module(peic_python MODULE NO_EXTRAS bindings/peic_module.cpp)  # NO_EXTRAS: no LTO
+set_target_properties(peic_python PROPERTIES OUTPUT_NAME _peic LIBRARY_OUTPUT_DIRECTORY ${PEIC_PYTHON_DIR}/peic)
+target_link_libraries(peic_python PRIVATE peic_cli peic_experiment_lib)
+
+# the pure-Python modules beside the compiled one (copied on every build: edits show at once)
+file(GLOB PEIC_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/peic/*.py)
+add_custom_command(TARGET peic_python POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${PEIC_PYTHON_SOURCES} ${PEIC_PYTHON_DIR}/peic/
+  COMMENT "peic: the Python package in ${PEIC_PYTHON_DIR}/peic")
+
+install(TARGETS peic_python LIBRARY DESTINATION lib/python3/dist-packages/peic)

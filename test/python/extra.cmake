@@ -1,0 +1,15 @@
+# The Python bindings (python/bindings/peic_module.cpp) under pytest (python3-pytest):
+# one ctest entry per test function, with the build tree's package on PYTHONPATH.
+foreach(t sklearn_hyperparameters_give_sklearns_predictions fit_and_predict_equal_the_peic_gp_program
+          save_load_and_export_header closed_loop_equals_peic_closed_loop_and_step_reproduces_it
+          dynamics_of_the_papers_nominal_model_and_a_urdf errors_are_python_exceptions_with_peics_messages)
+  add_test(NAME python.${t}
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_bindings.py
+            -k test_${t})
+  set_tests_properties(python.${t} PROPERTIES LABELS unit TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PEIC_PYTHON_DIR};PEIC_BIN_DIR=${PROJECT_BINARY_DIR}/apps;PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
+add_test(NAME python.readme_python_example_runs_as_written
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_readme.py)
+set_tests_properties(python.readme_python_example_runs_as_written PROPERTIES LABELS stability TIMEOUT 600
+  ENVIRONMENT "PYTHONPATH=${PEIC_PYTHON_DIR};PEIC_BIN_DIR=${PROJECT_BINARY_DIR}/apps;PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
