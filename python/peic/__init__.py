@@ -14,6 +14,8 @@ from the build tree: ``PYTHONPATH=build/python``):
 Errors are ``peic.Error`` (``peic.FileError`` for a file: its message names the file
 and the key at fault) and ``ValueError`` for arrays of the wrong shape.
 """
+_COMPILED = ("__version__", "Error", "FileError", "GpModel", "fit", "kernel_isa", "DynamicsModel", "physical_model",
+             "nominal_model", "Controller", "run_closed_loop", "learn")
 try:
     from ._peic import (  # noqa: F401
         __version__, Error, FileError, GpModel, fit, kernel_isa, DynamicsModel, physical_model, nominal_model,
@@ -22,6 +24,8 @@ except ImportError as _e:  # the pure-Python part (peic.launch) works without th
     _why = str(_e)
 
     def __getattr__(name):
-        raise ImportError(f"peic.{name} needs the compiled module peic._peic, which did not load ({_why}): "
-                          "build peic with CMake (scripts/setup) and put build/python on PYTHONPATH, "
-                          "or install it (cmake --install)")
+        if name in _COMPILED:
+            raise ImportError(f"peic.{name} needs the compiled module peic._peic, which did not load ({_why}): "
+                              "build peic with CMake (scripts/setup) and put build/python on PYTHONPATH, "
+                              "or install it (cmake --install)")
+        raise AttributeError(f"module 'peic' has no attribute '{name}'")  # a submodule (launch) still imports

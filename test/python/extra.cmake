@@ -2,7 +2,8 @@
 # one ctest entry per test function, with the build tree's package on PYTHONPATH.
 foreach(t sklearn_hyperparameters_give_sklearns_predictions fit_and_predict_equal_the_peic_gp_program
           save_load_and_export_header closed_loop_equals_peic_closed_loop_and_step_reproduces_it
-          dynamics_of_the_papers_nominal_model_and_a_urdf errors_are_python_exceptions_with_peics_messages)
+          dynamics_of_the_papers_nominal_model_and_a_urdf errors_are_python_exceptions_with_peics_messages
+          the_pure_python_part_imports_without_the_compiled_module)
   add_test(NAME python.${t}
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_bindings.py
             -k test_${t})

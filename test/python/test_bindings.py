@@ -178,3 +178,15 @@ def test_errors_are_python_exceptions_with_peics_messages(tmp_path):
     ctl = peic.Controller(os.path.join(REPO, "configs", "furuta_eic_physical.yaml"))
     with pytest.raises(ValueError, match="qd: expected 2 entries"):
         ctl.step(0.0, np.zeros(2), np.zeros(1))
+
+
+def test_the_pure_python_part_imports_without_the_compiled_module(tmp_path):
+    # the source tree's package alone (peic_experiment's case): peic.launch imports, and a
+    # compiled name says how to get the module instead of failing obscurely
+    code = ("from peic import launch; import peic\n"
+            "try:\n    peic.fit\nexcept ImportError as e:\n    print('ImportError:', e)\n")
+    p = subprocess.run(["/usr/bin/python3", "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=os.path.join(REPO, "python")))
+    assert p.returncode == 0, p.stderr
+    assert "ImportError: peic.fit needs the compiled module peic._peic" in p.stdout
+    assert "PYTHONPATH" in p.stdout
