@@ -48,7 +48,7 @@ peic_app(peic_controller SOURCES peic_controller.cpp LIBS peic_cli peic::peic pe
 install(PROGRAMS peic_experiment DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The learning pipeline: excitation, Savitzky-Golay qdd, H^e targets, GP training -> .gpm
-peic_app(peic_learn SOURCES peic_learn.cpp LIBS peic_cli peic_experiment_lib)
+peic_app(peic_learn SOURCES peic_learn.cpp LIBS peic_cli peic_experiment_lib peic::lcm)
 
 # LCM tools: decode a recorded log with peic's types; put bad traffic on a channel (robustness tests).
 peic_app(peic_lcm_log SOURCES peic_lcm_log.cpp LIBS peic_cli peic::lcm)

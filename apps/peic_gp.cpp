@@ -29,7 +29,7 @@ const char* kUsage =
 Usage:
   peic_gp train --data train.csv --x c1,c2,... --y t1,t2,... --out model.gpm
                 [--sparse none|sod|vfe] [--basis M] [--restarts R]
-                [--hyper hyper.json [--no-optimize]] [--normalize none|inputs|targets|both]
+                [--hyper hyper.json [--no-optimize]] [--inducing Z.csv] [--normalize none|inputs|targets|both]
                 [--seed S] [--max-iter K] [--hyperopt-subset N] [--verbose]
   peic_gp predict --model model.gpm --data query.csv --out pred.csv
   peic_gp info --model model.gpm
@@ -42,7 +42,10 @@ zero prior mean, hyperparameters in raw input units), hyperparameters by
 maximizing the log marginal likelihood (L-BFGS, --restarts starts), or taken
 from hyper.json with --no-optimize. --sparse sod keeps M greedily selected
 points, --sparse vfe uses M inducing points chosen from the data and all rows
-(Titsias 2009). Defaults: --sparse none --basis 256 --restarts 3 --normalize none.
+(Titsias 2009); --inducing Z.csv gives vfe its inducing inputs instead (the --x
+columns of Z.csv, one row per point, raw units: from scikit-learn, GPyTorch or an
+earlier fit), with --hyper hyper.json --no-optimize a model fitted elsewhere, run here.
+Defaults: --sparse none --basis 256 --restarts 3 --normalize none.
 --normalize optimizes in standardized units (targets: prior mean = mean(t));
 what is saved and reported is in raw units.)";
 const char* kPredict =
@@ -65,7 +68,7 @@ struct UsageError : std::runtime_error {
 };
 
 struct Args {
-  std::string data, x, y, out, sparse = "none", hyper, normalize = "none", model, ns = "peic_gp_model";
+  std::string data, x, y, out, sparse = "none", hyper, normalize = "none", model, ns = "peic_gp_model", inducing;
   long basis = 256, restarts = 3, seed = 1, max_iter = 300, hyperopt_subset = 512;
   bool no_optimize = false, verbose = false;
 };
@@ -106,9 +109,15 @@ int cmd_train(const Args& a) {
   std::vector<std::string> cols = xs;
   cols.insert(cols.end(), ys.begin(), ys.end());
   const Eigen::MatrixXd D = read_csv_columns(data, cols);
-  if (opt.sparse != SparseMethod::kNone && D.rows() < opt.num_basis)
+  if (opt.sparse != SparseMethod::kNone && a.inducing.empty() && D.rows() < opt.num_basis)
     throw peic::FileError(data, std::to_string(D.rows()) + " data rows, fewer than the " +
                                     std::to_string(opt.num_basis) + " basis points (--basis)");
+  if (!a.inducing.empty()) {
+    if (opt.sparse != SparseMethod::kVfe) throw UsageError("--inducing needs --sparse vfe");
+    opt.inducing = read_csv_columns(a.inducing, xs);  // names the file and a missing column
+    if (opt.inducing.rows() < 1) throw peic::FileError(a.inducing, "no inducing points (no data rows)");
+    opt.num_basis = static_cast<int>(opt.inducing.rows());
+  }
   const Eigen::MatrixXd X = D.leftCols(static_cast<Eigen::Index>(xs.size()));
   const Eigen::MatrixXd Y = D.rightCols(static_cast<Eigen::Index>(ys.size()));
   const GpModel model = fit(X, Y, opt);
@@ -177,6 +186,8 @@ int main(int argc, char** argv) {
   CLI::Option* hyper = train->add_option("--hyper", a.hyper, "initial (or, with --no-optimize, fixed) hyperparameters")
                            ->option_text("hyper.json");
   train->add_flag("--no-optimize", a.no_optimize, "take the hyperparameters of --hyper as they are")->needs(hyper);
+  train->add_option("--inducing", a.inducing, "vfe: the inducing inputs (the --x columns of this CSV)")
+      ->option_text("Z.csv");
   train->add_option("--normalize", a.normalize, "none (default), inputs, targets or both")
       ->option_text("MODE")
       ->check(peic::cli::one_of({"none", "inputs", "targets", "both"}));

@@ -11,7 +11,9 @@
 #include "common/cli.hpp"
 #include "common/summary_json.hpp"
 #include "peic/experiment/learning.hpp"
+#include "peic/experiment/recorded_run.hpp"
 #include "peic/gp/model_file.hpp"
+#include "peic/lcm/recorded_log.hpp"
 
 namespace {
 
@@ -33,7 +35,16 @@ const char* kUsage =
     "channel, its error and the bound, nothing written to --out. So is a model with\n"
     "fewer than 4 held-out blocks (less than 20 s of usable rows with the defaults),\n"
     "before any fit. The model written is the one validated (trained without the\n"
-    "held-out rows).";
+    "held-out rows).\n"
+    "\n"
+    "--from-log FILE trains on a recorded run instead of collecting one: your robot's\n"
+    "CSV (t, q1..qN in joint coordinates, u1..un the input applied from that sample on,\n"
+    "optionally qd1..qdN the velocity estimates; else the Savitzky-Golay derivative), or\n"
+    "peic's own LCM log (the plant's states on --state-channel, with the input each\n"
+    "applied: peic_plant --state-log writes every state it sent; an lcm-logger file works\n"
+    "when it caught every one). Every period must be there, at the\n"
+    "config's rate_hz. The config gives the robot, the nominal model and the learning\n"
+    "settings (its excitation section), as for a collection.";
 const char* kFooter = "Exit status: 0 model written, 1 error or model refused (no model file written), 2 usage.";
 
 void write_data_csv(const peic::experiment::LearningData& d, const std::string& path) {
@@ -108,6 +119,7 @@ int main(int argc, char** argv) {
   double duration = -1.0;
   long seed = 1, attempts = 0;
   bool quiet = false;
+  std::string from_log, state_channel = "PEIC_STATE";
   app.add_option("--config", config,
                  "experiment config with controller.model gp (or nominal) and an excitation section")
       ->required()
@@ -141,6 +153,10 @@ int main(int argc, char** argv) {
   app.add_option("--csv", csv, "also write the collection run log (CSV)")->option_text("FILE");
   app.add_option("--data", data, "also write the usable training rows: t, x (3 dof), H^e (dof) (CSV)")
       ->option_text("FILE");
+  app.add_option("--from-log", from_log, "train on a recorded run (CSV or peic's LCM log) instead of collecting one")
+      ->option_text("FILE");
+  app.add_option("--state-channel", state_channel, "--from-log with an LCM log: the plant's state channel (default PEIC_STATE)")
+      ->option_text("NAME");
   app.add_flag("--quiet", quiet, "no progress output");
   app.parse_or_exit(argc, argv);
   const std::string repo = peic::cli::data_root(repo_arg);
@@ -172,6 +188,40 @@ int main(int argc, char** argv) {
       lo.plant_model = std::filesystem::absolute(plant_model).string();
     }
     if (!quiet) lo.log = [](const std::string& s) { std::fprintf(stderr, "peic_learn: %s\n", s.c_str()); };
+    if (!from_log.empty()) {
+      if (!plant_model.empty() || duration > 0) app.fail("--from-log trains on the record: no --plant-model or --duration");
+      if (!cfg.excitation.present)
+        throw FileError(config, "excitation: missing section (it holds the learning settings --from-log uses)");
+      const RobotDescription& rd = cfg.run().description;
+      experiment::RecordedRun rec;
+      if (lcm::is_lcm_log(from_log)) {
+        const lcm::RecordedStates st = lcm::read_state_log(from_log, state_channel);
+        if (st.position.cols() != rd.dof())
+          throw FileError(from_log, "states of " + std::to_string(st.position.cols()) + " joints, robot " + rd.robot +
+                                        " has " + std::to_string(rd.dof()));
+        const Eigen::Index K = st.position.rows() - 1;  // a state carries the input applied before it
+        for (Eigen::Index k = 1; k <= K; ++k)
+          if (st.sequence[k] != st.sequence[k - 1] + 1)
+            throw FileError(from_log, "state sequence jumps from " + std::to_string(st.sequence[k - 1]) + " to " +
+                                          std::to_string(st.sequence[k]) +
+                                          ": the targets need every period (an lcm-logger beside a run may miss "
+                                          "datagrams: use the plant's own record, peic_plant --state-log)");
+        rec.source = from_log;
+        rec.t.resize(K);
+        for (Eigen::Index k = 0; k < K; ++k) rec.t[k] = 1e-6 * double(st.utime[k]);
+        rec.q = st.position.topRows(K);
+        rec.qd = st.velocity.topRows(K);
+        rec.u = st.applied_input.bottomRows(K).leftCols(rd.num_actuated);  // applied from sample k on
+        if (!quiet)
+          std::fprintf(stderr, "peic_learn: %s: %ld states on %s (%ld malformed skipped)\n", from_log.c_str(),
+                       static_cast<long>(st.position.rows()), state_channel.c_str(), st.skipped);
+      } else {
+        rec = experiment::read_recorded_csv(from_log, rd.dof(), rd.num_actuated);
+      }
+      const int h = experiment::savgol_half_window(cfg.excitation.savgol_window_s, cfg.run().rate_hz,
+                                                   cfg.excitation.savgol_order);
+      lo.recorded = experiment::recorded_run_log(rec, rd, cfg.run().rate_hz, h, cfg.excitation.savgol_order);
+    }
     experiment::LearningReport rep;
     try {
       rep = experiment::learn(cfg, repo, lo);

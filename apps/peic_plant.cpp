@@ -51,7 +51,7 @@ struct TruthRow {
 int main(int argc, char** argv) {
   peic::cli::App app("peic_plant", kUsage, kFooter);
   std::string config, plant_model, rt_policy = "preferred", stall_policy = "pause", url = peic::lcm::kDefaultUrl;
-  std::string state_ch = "PEIC_STATE", cmd_ch = "PEIC_COMMAND", summary, truth_csv, repo_arg, ready_file;
+  std::string state_ch = "PEIC_STATE", cmd_ch = "PEIC_COMMAND", summary, truth_csv, repo_arg, ready_file, state_log;
   bool lockstep = false, realtime = false;
   double duration = 0, watchdog_ms = 0, stall_ms = 10.0, silence_s = 5.0, balance_limit = 0, inject_nan_s = 0;
   std::int32_t sender_id = 1, controller_id = -1;
@@ -101,6 +101,10 @@ int main(int argc, char** argv) {
   CLI::Option* inject_opt =
       app.add_option("--inject-nan-at", inject_nan_s, "fault injection: publish one state with a NaN angle at plant time S")
           ->option_text("S");
+  app.add_option("--state-log", state_log,
+                 "write every state this plant published, as an LCM log (lcm-logger's format), after the run:\n"
+                 "the sender's own complete record (an lcm-logger listening beside may miss datagrams)")
+      ->option_text("FILE");
   app.add_option("--truth-csv", truth_csv,
                  "write the true state per period, model coordinates (evaluation only; never sent)")
       ->option_text("FILE");
@@ -159,6 +163,15 @@ int main(int argc, char** argv) {
     std::vector<TruthRow> truth;
     const bool want_truth = !truth_csv.empty();
     if (want_truth) truth.reserve(static_cast<std::size_t>(periods) + 1);
+    // --state-log: each published state's utime and encoding, written after the run
+    std::vector<std::pair<std::int64_t, std::vector<std::uint8_t>>> sent_states;
+    if (!state_log.empty()) sent_states.reserve(static_cast<std::size_t>(periods) + 4);
+    auto record_state = [&] {
+      if (state_log.empty()) return;
+      std::vector<std::uint8_t> bytes(static_cast<std::size_t>(msg.getEncodedSize()));
+      msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+      sent_states.emplace_back(msg.utime, std::move(bytes));
+    };
 
     Eigen::VectorXd qm, qdm, u = Eigen::VectorXd::Zero(n);
     peic::lcm::CommandSample cmd;
@@ -187,6 +200,7 @@ int main(int argc, char** argv) {
       sent_ns[k % kSent] = peic::rt::monotonic_ns();
       if (k == inject_nan_at) msg.position[0] = std::nan("");  // a broken encoder reading
       node.lcm().publish(state_ch, &msg);
+      record_state();
       if (want_truth) {
         const Eigen::VectorXd q = rd.to_model(plant.q()), qd = rd.to_model(plant.qd());  // model coordinates
         truth.push_back({k * T, k, {q.data(), q.data() + N}, {qd.data(), qd.data() + N}, {u.data(), u.data() + n}, status});
@@ -360,6 +374,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < 3; ++i) {
         ++msg.sequence;
         node.lcm().publish(state_ch, &msg);
+        record_state();
       }
     }
     node.stop();
@@ -401,6 +416,27 @@ int main(int argc, char** argv) {
       }
       j["exit_code"] = exit_code;
       peic::cli::write_json_file(summary, j);
+    }
+    if (!state_log.empty()) {
+      const std::string tmp = state_log + ".tmp";
+      bool ok = false;
+      {
+        lcm::LogFile out(tmp, "w");
+        ok = out.good();
+        for (std::size_t i = 0; ok && i < sent_states.size(); ++i) {
+          lcm::LogEvent ev;
+          ev.eventnum = static_cast<int64_t>(i);
+          ev.timestamp = sent_states[i].first;
+          ev.channel = state_ch;
+          ev.datalen = static_cast<int32_t>(sent_states[i].second.size());
+          ev.data = sent_states[i].second.data();
+          ok = out.writeEvent(&ev) == 0;
+        }
+      }
+      if (!ok || std::rename(tmp.c_str(), state_log.c_str()) != 0) {
+        std::fprintf(stderr, "peic_plant: could not write %s\n", state_log.c_str());
+        if (exit_code == 0) exit_code = 1;
+      }
     }
     if (want_truth) {
       const std::string& path = truth_csv;

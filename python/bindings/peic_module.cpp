@@ -76,7 +76,7 @@ gp::ChannelHyper hyper_from_dict(const py::dict& d, int nx, int output) {
 gp::GpModel fit(const ConstRowsRef& X, const ConstRowsRef& Y, const std::string& sparse, int basis, int restarts,
                 const py::object& hyper, bool optimize, const std::string& normalize, std::uint64_t seed,
                 int max_iter, int hyperopt_subset, std::vector<std::string> input_names,
-                std::vector<std::string> output_names, bool verbose) {
+                std::vector<std::string> output_names, const std::optional<RowMatrix>& inducing, bool verbose) {
   if (X.rows() != Y.rows())
     throw py::value_error("fit: X has " + std::to_string(X.rows()) + " rows, Y " + std::to_string(Y.rows()));
   if (X.rows() == 0 || X.cols() == 0 || Y.cols() == 0) throw py::value_error("fit: X and Y need rows and columns");
@@ -116,7 +116,14 @@ gp::GpModel fit(const ConstRowsRef& X, const ConstRowsRef& Y, const std::string&
     }
   }
   if (!optimize && opt.initial_hyper.empty()) throw py::value_error("fit: optimize=False needs hyper");
-  if (opt.sparse != gp::SparseMethod::kNone && X.rows() < basis)
+  if (inducing) {
+    if (opt.sparse != gp::SparseMethod::kVfe) throw py::value_error("fit: inducing needs sparse='vfe'");
+    if (inducing->cols() != nx)
+      throw py::value_error("fit: inducing has shape " + shape(inducing->rows(), inducing->cols()) + ", X has " +
+                            std::to_string(nx) + " columns");
+    opt.inducing = *inducing;
+    opt.num_basis = static_cast<int>(inducing->rows());
+  } else if (opt.sparse != gp::SparseMethod::kNone && X.rows() < basis)
     throw py::value_error("fit: " + std::to_string(X.rows()) + " rows, fewer than the " + std::to_string(basis) +
                           " basis points");
   if (verbose) opt.log = [](const std::string& s) { std::cerr << "peic.gp.fit: " << s << "\n"; };
@@ -324,11 +331,13 @@ PYBIND11_MODULE(_peic, m) {
         py::arg("restarts") = 3, py::arg("hyper") = py::none(), py::arg("optimize") = true,
         py::arg("normalize") = "none", py::arg("seed") = 1, py::arg("max_iter") = 300,
         py::arg("hyperopt_subset") = 512, py::arg("input_names") = std::vector<std::string>{},
-        py::arg("output_names") = std::vector<std::string>{}, py::arg("verbose") = false,
+        py::arg("output_names") = std::vector<std::string>{}, py::arg("inducing") = py::none(),
+        py::arg("verbose") = false,
         "Fits one GP per column of Y on the rows of X, with the options of peic_gp train:\n"
         "sparse none|sod|vfe, basis M, restarts, hyper (a list of {lengthscales, signal_var,\n"
         "noise_var} per output, or a hyper.json path: the start, or with optimize=False the\n"
-        "hyperparameters), normalize none|inputs|targets|both, seed, max_iter, hyperopt_subset.");
+        "hyperparameters), normalize none|inputs|targets|both, seed, max_iter, hyperopt_subset,\n"
+        "inducing (vfe: M x inputs inducing points fitted elsewhere, e.g. by GPyTorch).");
   m.def("kernel_isa", [] { return std::string(gp::kernel_isa_name(gp::kernel_isa())); },
         "The GP query kernels in use: avx512, avx2 or portable (PEIC_GP_KERNELS chooses).");
 

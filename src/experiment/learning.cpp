@@ -367,7 +367,12 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
 
   LearningReport rep;
   auto t0 = std::chrono::steady_clock::now();
-  if (!lo.plant_model.empty()) {
+  if (lo.recorded) {
+    rep.collection = *lo.recorded;
+    if (rep.collection.n != cfg.run().description.num_actuated ||
+        rep.collection.n + rep.collection.m != cfg.run().description.dof())
+      throw Error("learning: the recorded run does not fit robot " + cfg.run().robot);
+  } else if (!lo.plant_model.empty()) {
     ExperimentConfig c = cfg;
     c.plant.mjcf = lo.plant_model;  // resolve(): absolute, or relative to repo_root
     say("collection plant: " + resolve_data_path(repo_root, c.plant.mjcf));
@@ -378,8 +383,12 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
   rep.collect_seconds = seconds_since(t0);
   {
     std::ostringstream os;
-    os << "collection (" << x.mode << (x.mode == "closed_loop" ? ", stabilizer " + x.stabilizer : std::string()) << "): "
-       << rep.collection.steps << " samples (" << rep.collection.steps / cfg.run().rate_hz << " s)";
+    if (lo.recorded)
+      os << "recorded run: ";
+    else
+      os << "collection (" << x.mode << (x.mode == "closed_loop" ? ", stabilizer " + x.stabilizer : std::string())
+         << "): ";
+    os << rep.collection.steps << " samples (" << rep.collection.steps / cfg.run().rate_hz << " s)";
     if (rep.collection.failed) os << ", FAILED at t = " << rep.collection.fail_time << " s: " << rep.collection.fail_reason;
     os << ", " << rep.collect_seconds << " s wall";
     say(os.str());
@@ -408,7 +417,10 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
     os << "targets: " << R << " usable rows; Savitzky-Golay window " << 2 * rep.half_window + 1 << " samples ("
        << (2 * rep.half_window + 1) / cfg.run().rate_hz << " s), order " << x.savgol_order
        << "; qdd RMS error vs the simulator (diagnostic):";
-    for (int i = 0; i < N; ++i) os << " " << rep.qdd_rms_error[i] << "/" << rep.qdd_rms[i];
+    if (rep.qdd_rms.allFinite())
+      for (int i = 0; i < N; ++i) os << " " << rep.qdd_rms_error[i] << "/" << rep.qdd_rms[i];
+    else
+      os << " not known (a recorded run has no true qdd)";
     say(os.str());
   }
 

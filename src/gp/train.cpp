@@ -202,8 +202,15 @@ GpModel fit(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const FitOptions
   if (ny < 1) throw Error("GP fit: no output");
   if (!X.allFinite() || !Y.allFinite()) throw Error("GP fit: training data contain NaN or Inf");
   const bool sparse = opt.sparse != SparseMethod::kNone;
+  if (opt.inducing.size() > 0) {
+    if (opt.sparse != SparseMethod::kVfe) throw Error("GP fit: inducing inputs are for the vfe sparse GP");
+    if (opt.inducing.cols() != nx)
+      throw Error("GP fit: inducing inputs have " + std::to_string(opt.inducing.cols()) + " columns, the data " +
+                  std::to_string(nx) + " inputs");
+    if (!opt.inducing.allFinite()) throw Error("GP fit: inducing inputs contain NaN or Inf");
+  }
   if (sparse && opt.num_basis < 1) throw Error("GP fit: number of basis points must be >= 1");
-  if (sparse && N < opt.num_basis)
+  if (sparse && opt.inducing.size() == 0 && N < opt.num_basis)
     throw Error("GP fit: " + std::to_string(N) + " training rows, fewer than the " + std::to_string(opt.num_basis) +
                 " basis points asked for");
   if (!opt.optimize && static_cast<Eigen::Index>(opt.initial_hyper.size()) != ny)
@@ -285,8 +292,12 @@ GpModel fit(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const FitOptions
         os << "channel " << name << ": subset (" << Xs.rows() << " points) LML " << lml;
         log(os.str());
       }
-      const std::vector<int> idx = greedy_variance_selection(Xn, h0, M);
-      const Eigen::MatrixXd Z = select_rows(Xn, idx);
+      const bool given_z = opt.inducing.size() > 0;
+      const std::vector<int> idx = given_z ? std::vector<int>{} : greedy_variance_selection(Xn, h0, M);
+      const Eigen::MatrixXd Z =
+          given_z ? Eigen::MatrixXd((opt.inducing.rowwise() - meta.x_offset.transpose()).array().rowwise() /
+                                    meta.x_scale.transpose().array())
+                  : select_rows(Xn, idx);
       if (opt.sparse == SparseMethod::kSoD) {
         const Eigen::VectorXd yz = select_rows(yn, idx);
         ChannelHyper h = h0;
@@ -299,7 +310,8 @@ GpModel fit(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const FitOptions
         ch = build_vfe_channel(Xn, yn, Z, h, zero);
       }
       std::ostringstream os;
-      os << "channel " << name << ": " << to_string(opt.sparse) << " with " << idx.size() << " basis points, "
+      os << "channel " << name << ": " << to_string(opt.sparse) << " with " << Z.rows()
+         << (given_z ? " given inducing points, " : " basis points, ")
          << (opt.sparse == SparseMethod::kVfe ? "bound " : "LML ") << ch.log_marginal_likelihood;
       log(os.str());
     }

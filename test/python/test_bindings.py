@@ -190,3 +190,56 @@ def test_the_pure_python_part_imports_without_the_compiled_module(tmp_path):
     assert p.returncode == 0, p.stderr
     assert "ImportError: peic.fit needs the compiled module peic._peic" in p.stdout
     assert "PYTHONPATH" in p.stdout
+
+
+def vfe_mean(X, y, Z, Q, h):
+    """Titsias' VFE predictive mean as GPflow's SGPR computes it, NumPy: L = chol(K_mm),
+    A = L^-1 K_mn, B = I + A A^T / noise, mu = K_qm L^-T B^-1 A y / noise (a model fitted elsewhere)."""
+    def k(P, R):
+        d = (P[:, None, :] - R[None, :, :]) / np.array(h["lengthscales"])
+        return h["signal_var"] * np.exp(-0.5 * np.sum(d * d, axis=2))
+    L = np.linalg.cholesky(k(Z, Z))
+    A = np.linalg.solve(L, k(Z, X))
+    B = np.eye(len(Z)) + A @ A.T / h["noise_var"]
+    return k(Q, Z) @ np.linalg.solve(L.T, np.linalg.solve(B, A @ y) / h["noise_var"])
+
+
+@pytest.mark.parametrize("case", ["sk2d", "sk3d"])
+def test_imported_hyperparameters_and_inducing_points(case, tmp_path):
+    # peic_gp train --hyper (scikit-learn's fit) --no-optimize: scikit-learn's predictive mean to 1e-9
+    fixture, xs, ys, X, Y, Q = sklearn_case(case)
+    hyper = [{k: o[k] for k in ("lengthscales", "signal_var", "noise_var")} for o in fixture["outputs"]]
+    (tmp_path / "hyper.json").write_text(json.dumps({"outputs": [dict(h, name=y) for h, y in zip(hyper, ys)]}))
+    train = os.path.join(GP_DATA, f"{case}_train.csv")
+    common = [tool("peic_gp"), "train", "--data", train, "--x", ",".join(xs), "--y", ",".join(ys),
+              "--hyper", str(tmp_path / "hyper.json"), "--no-optimize"]
+    subprocess.run(common + ["--out", str(tmp_path / "exact.gpm")], check=True)
+    mean, _ = peic.GpModel.load(str(tmp_path / "exact.gpm")).predict(Q)
+    for c, o in enumerate(fixture["outputs"]):
+        err = np.max(np.abs(mean[:, c] - o["mean"])) / np.max(np.abs(o["mean"]))
+        print(f"{case} {o['name']}: exact GP with scikit-learn's hyperparameters, mean {err:.1e} of max |sklearn|")
+        assert err <= 1e-9
+    # --inducing Z.csv (every eighth training input: cond(K_mm) <= 2.3e7 for every channel, where
+    # two implementations can agree to 1e-9; X[::3] reaches 5e14): the VFE predictive mean of those
+    # inducing points and hyperparameters, as another tool computes it, to 1e-9
+    Z = X[::8]
+    with open(tmp_path / "Z.csv", "w") as f:
+        f.write(",".join(xs) + "\n" + "".join(",".join(repr(v) for v in row) + "\n" for row in Z))
+    subprocess.run(common + ["--sparse", "vfe", "--inducing", str(tmp_path / "Z.csv"), "--out", str(tmp_path / "z.gpm")],
+                   check=True)
+    cli = peic.GpModel.load(str(tmp_path / "z.gpm"))
+    py = peic.fit(X, Y, sparse="vfe", inducing=Z, hyper=hyper, optimize=False, input_names=xs, output_names=ys)
+    for model in (cli, py):
+        mean, _ = model.predict(Q)
+        for c, h in enumerate(hyper):
+            ref = vfe_mean(X - X.mean(axis=0), Y[:, c], Z - X.mean(axis=0), Q - X.mean(axis=0), h)
+            err = np.max(np.abs(mean[:, c] - ref)) / np.max(np.abs(ref))
+            print(f"{case} {ys[c]}: VFE with {len(Z)} imported inducing points, mean {err:.1e} of max |reference|")
+            assert err <= 1e-9
+    np.testing.assert_array_equal(cli.predict(Q)[0], py.predict(Q)[0])
+    assert json.loads(cli.info_json())["n_basis"] == len(Z)
+    p = subprocess.run(common + ["--inducing", str(tmp_path / "Z.csv"), "--out", str(tmp_path / "bad.gpm")],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "--inducing needs --sparse vfe" in p.stderr, p.stderr
+    with pytest.raises(ValueError, match="inducing has shape"):
+        peic.fit(X, Y, sparse="vfe", inducing=Z[:, :1], hyper=hyper, optimize=False)

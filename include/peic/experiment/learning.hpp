@@ -48,6 +48,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -140,6 +141,9 @@ struct LearnOptions {
   /// Collection plant: another MJCF of the same robot (absolute path, or relative to
   /// repo_root); empty: the config's plant.mjcf. The stabilizer runs on it too.
   std::string plant_model;
+  /// A recorded run (recorded_run.hpp: a real robot's log, or peic's LCM log) in place of the
+  /// MuJoCo collection: the same targets, split, fit and validation on its samples.
+  std::optional<RunLog> recorded;
   std::function<void(const std::string&)> log;  ///< progress (optional)
 };
 
