@@ -42,6 +42,9 @@ if(PEIC_BUILD_APPS)
   if(PEIC_BUILD_PYTHON)
     peic_test_area(python unit)  # no *_test.cpp: test/python/extra.cmake (pytest)
   endif()
+  if(PEIC_BUILD_JAVA)
+    peic_test_area(java integration)  # no *_test.cpp: test/java/extra.cmake
+  endif()
 endif()
 peic_test_area(walls unit)  # no *_test.cpp: test/walls/extra.cmake
 peic_test_area(install install)
