@@ -114,9 +114,8 @@ int cmd_train(const Args& a) {
                                     std::to_string(opt.num_basis) + " basis points (--basis)");
   if (!a.inducing.empty()) {
     if (opt.sparse != SparseMethod::kVfe) throw UsageError("--inducing needs --sparse vfe");
-    opt.inducing = read_csv_columns(a.inducing, xs);  // names the file and a missing column
+    opt.inducing = read_csv_columns(a.inducing, xs);  // names the file and a missing column; fit() takes M from it
     if (opt.inducing.rows() < 1) throw peic::FileError(a.inducing, "no inducing points (no data rows)");
-    opt.num_basis = static_cast<int>(opt.inducing.rows());
   }
   const Eigen::MatrixXd X = D.leftCols(static_cast<Eigen::Index>(xs.size()));
   const Eigen::MatrixXd Y = D.rightCols(static_cast<Eigen::Index>(ys.size()));

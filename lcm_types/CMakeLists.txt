@@ -1,11 +1,12 @@
 # Generates C++ headers (package peic) with lcm-gen into the build tree.
 file(GLOB PEIC_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.lcm)
 set(PEIC_LCM_OUT ${CMAKE_CURRENT_BINARY_DIR}/include)
-set(PEIC_LCM_HEADERS)
+set(PEIC_LCM_TYPE_NAMES)  # lcmt_robot_state, ... (one type per file)
 foreach(f ${PEIC_LCM_FILES})
   get_filename_component(name ${f} NAME_WE)
-  list(APPEND PEIC_LCM_HEADERS ${PEIC_LCM_OUT}/peic/${name}.hpp)
+  list(APPEND PEIC_LCM_TYPE_NAMES ${name})
 endforeach()
+list(TRANSFORM PEIC_LCM_TYPE_NAMES REPLACE "(.+)" "${PEIC_LCM_OUT}/peic/\\1.hpp" OUTPUT_VARIABLE PEIC_LCM_HEADERS)
 add_custom_command(
   OUTPUT ${PEIC_LCM_HEADERS}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${PEIC_LCM_OUT}
@@ -36,11 +37,8 @@ if(PEIC_BUILD_JAVA)
   endif()
   include(UseJava)
   set(PEIC_LCM_JAVA_OUT ${CMAKE_CURRENT_BINARY_DIR}/java)
-  set(PEIC_LCM_JAVA_SOURCES)
-  foreach(f ${PEIC_LCM_FILES})
-    get_filename_component(name ${f} NAME_WE)
-    list(APPEND PEIC_LCM_JAVA_SOURCES ${PEIC_LCM_JAVA_OUT}/peic/${name}.java)
-  endforeach()
+  list(TRANSFORM PEIC_LCM_TYPE_NAMES REPLACE "(.+)" "${PEIC_LCM_JAVA_OUT}/peic/\\1.java"
+       OUTPUT_VARIABLE PEIC_LCM_JAVA_SOURCES)
   add_custom_command(
     OUTPUT ${PEIC_LCM_JAVA_SOURCES}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${PEIC_LCM_JAVA_OUT}

@@ -121,8 +121,7 @@ gp::GpModel fit(const ConstRowsRef& X, const ConstRowsRef& Y, const std::string&
     if (inducing->cols() != nx)
       throw py::value_error("fit: inducing has shape " + shape(inducing->rows(), inducing->cols()) + ", X has " +
                             std::to_string(nx) + " columns");
-    opt.inducing = *inducing;
-    opt.num_basis = static_cast<int>(inducing->rows());
+    opt.inducing = *inducing;  // fit() takes M from its rows
   } else if (opt.sparse != gp::SparseMethod::kNone && X.rows() < basis)
     throw py::value_error("fit: " + std::to_string(X.rows()) + " rows, fewer than the " + std::to_string(basis) +
                           " basis points");
@@ -366,11 +365,7 @@ PYBIND11_MODULE(_peic, m) {
       .def_property_readonly("name", &DynamicsModel::name);
   m.def("physical_model",
         [](const std::string& urdf, const std::string& robot) {
-          const RobotDescription rd = describe(robot);
-          const std::vector<std::string> act(rd.joints.begin(), rd.joints.begin() + rd.num_actuated);
-          const std::vector<std::string> unact(rd.joints.begin() + rd.num_actuated, rd.joints.end());
-          return std::unique_ptr<DynamicsModel>(
-              make_physical_model(urdf, act, unact, rd.drives, "", rd.joint_from_model));
+          return std::unique_ptr<DynamicsModel>(make_physical_model(describe(robot), urdf));
         },
         py::arg("urdf"), py::arg("robot"),
         "The rigid-body model of a URDF with the robot's drives and coordinate map;\n"

@@ -40,10 +40,7 @@ Eigen::VectorXd actuated_in_svd_coordinates(const Eigen::MatrixXd& Dua, const Ei
 }
 
 Eigen::VectorXd actuated_in_svd_coordinates(const DynamicsModel& model, const VecNd& q) {
-  MatNd D;
-  model.mass(q, D);
-  const int n = model.num_actuated(), m = model.num_unactuated();
-  return actuated_in_svd_coordinates(Eigen::MatrixXd(D.block(n, 0, m, n)), Eigen::VectorXd(q.head(n)));
+  return coupling_svd(model, q).V.transpose() * Eigen::VectorXd(q.head(model.num_actuated()));  // eq. (8)
 }
 
 std::string ConditionReport::summary() const {

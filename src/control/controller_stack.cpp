@@ -25,10 +25,7 @@ ControllerStack make_controller(const ControllerSetup& cfg, const std::string& r
   const RobotDescription& rd = cfg.run.description;
   ControllerStack s;
   if (cfg.model == ControllerModelKind::kPhysical) {
-    const std::vector<std::string> act(rd.joints.begin(), rd.joints.begin() + rd.num_actuated);
-    const std::vector<std::string> unact(rd.joints.begin() + rd.num_actuated, rd.joints.end());
-    s.model = make_physical_model(resolve_data_path(repo_root, cfg.urdf), act, unact, rd.drives, "",
-                                  rd.joint_from_model);
+    s.model = make_physical_model(rd, resolve_data_path(repo_root, cfg.urdf));
   } else {
     s.model = make_nominal(cfg);
   }

@@ -36,14 +36,10 @@ std::unique_ptr<DynamicsModel> make_nominal_model(const std::string& name, const
                 "; built in: furuta_n1, furuta_n2, leg_nominal)");
   }
   const NominalModelSpec& spec = it->second;
-  const std::vector<std::string> act(robot.joints.begin(), robot.joints.begin() + robot.num_actuated);
-  const std::vector<std::string> unact(robot.joints.begin() + robot.num_actuated, robot.joints.end());
   const std::string label = robot.robot + "-" + name;
-  if (!spec.urdf.empty())
-    return make_physical_model(spec.urdf, act, unact, robot.drives, label, robot.joint_from_model);
+  if (!spec.urdf.empty()) return make_physical_model(robot, spec.urdf, label);
   std::unique_ptr<PhysicalModel> gravity;
-  if (!spec.gravity_urdf.empty())
-    gravity = make_physical_model(spec.gravity_urdf, act, unact, robot.drives, label + "-gravity", robot.joint_from_model);
+  if (!spec.gravity_urdf.empty()) gravity = make_physical_model(robot, spec.gravity_urdf, label + "-gravity");
   try {
     return std::make_unique<ConstantInertiaModel>(spec.inertia, robot.num_actuated, std::move(gravity), label);
   } catch (const Error& e) {

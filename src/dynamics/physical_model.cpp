@@ -98,4 +98,11 @@ std::unique_ptr<PhysicalModel> make_physical_model(const std::string& urdf_path,
                                          model_name, joint_from_model);
 }
 
+std::unique_ptr<PhysicalModel> make_physical_model(const RobotDescription& robot, const std::string& urdf_path,
+                                                   const std::string& name) {
+  const std::vector<std::string> act(robot.joints.begin(), robot.joints.begin() + robot.num_actuated);
+  const std::vector<std::string> unact(robot.joints.begin() + robot.num_actuated, robot.joints.end());
+  return make_physical_model(urdf_path, act, unact, robot.drives, name, robot.joint_from_model);
+}
+
 }  // namespace peic

@@ -172,5 +172,8 @@ std::unique_ptr<PhysicalModel> make_physical_model(const std::string& urdf_path,
                                                    const std::vector<DriveParameters>& drives = {},
                                                    const std::string& name = "",
                                                    const Eigen::MatrixXd& joint_from_model = Eigen::MatrixXd());
+/// The same for a robot: its joints (actuated first), drives and coordinate map.
+std::unique_ptr<PhysicalModel> make_physical_model(const RobotDescription& robot, const std::string& urdf_path,
+                                                   const std::string& name = "");
 
 }  // namespace peic

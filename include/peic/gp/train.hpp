@@ -28,8 +28,9 @@ struct FitOptions {
   /// sod / vfe: hyperparameters are first trained as an exact GP on a random subset of this size
   int hyperopt_subset = 512;
   int vfe_max_iterations = 60;    ///< L-BFGS iterations on the full VFE bound
-  /// vfe: the inducing inputs (M x nx, raw input units), e.g. fitted by another tool; empty:
-  /// num_basis points chosen from the data (greedy variance selection).
+  /// vfe: the inducing inputs (M x nx, raw input units), e.g. fitted by another tool; M is
+  /// their row count (num_basis unused). Empty: num_basis points chosen from the data
+  /// (greedy variance selection).
   Eigen::MatrixXd inducing;
   std::vector<std::string> input_names;   ///< default x0, x1, ...
   std::vector<std::string> output_names;  ///< default y0, y1, ...
