@@ -96,40 +96,37 @@ target_link_libraries(peic PUBLIC peic_core Eigen3::Eigen Ceres::ceres Threads::
 # ---- LCM message types (generated with lcm-gen into the build tree) ----
 add_subdirectory(lcm_types)
 
+# A part of peic as the static library peic::NAME (target TARGET): the sources of
+# src/DIR/*.cpp, public headers under include/peic/, private ones under src/.
+function(peic_part target name dir)
+  file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
+  add_library(${target} STATIC ${_sources})
+  add_library(peic::${name} ALIAS ${target})
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+endfunction()
+
 if(PEIC_BUILD_APPS)
   # ---- peic::sim: the MuJoCo plant (never includes control/) ----
-  file(GLOB PEIC_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
-  add_library(peic_sim STATIC ${PEIC_SIM_SOURCES})
-  add_library(peic::sim ALIAS peic_sim)
-  set_target_properties(peic_sim PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME sim)
-  target_include_directories(peic_sim PUBLIC
-    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_include_directories(peic_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  peic_part(peic_sim sim sim)
   # core: the robot description and the run settings (sim/plant_setup.hpp); the
   # rigid-body chain of dynamics/rigid_body.hpp is header-only (Eigen).
   target_link_libraries(peic_sim PUBLIC peic_core Eigen3::Eigen mujoco::mujoco PRIVATE yaml-cpp)
 
+  # ---- peic::render: videos of runs, MuJoCo's renderer headless (EGL) into ffmpeg ----
+  peic_part(peic_render render render)
+  target_link_libraries(peic_render PUBLIC peic_core mujoco::mujoco PRIVATE OpenGL::EGL)
+
   # ---- peic::experiment: in-process closed loop (controller + MuJoCo plant + sensors) ----
   # Sits above control/ and sim/ so that neither includes the other.
-  file(GLOB PEIC_EXPERIMENT_SOURCES CONFIGURE_DEPENDS src/experiment/*.cpp)
-  add_library(peic_experiment_lib STATIC ${PEIC_EXPERIMENT_SOURCES})
-  add_library(peic::experiment ALIAS peic_experiment_lib)
-  set_target_properties(peic_experiment_lib PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME experiment)
-  target_include_directories(peic_experiment_lib PUBLIC
-    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_include_directories(peic_experiment_lib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  peic_part(peic_experiment_lib experiment experiment)
   target_link_libraries(peic_experiment_lib PUBLIC peic::peic peic::sim PRIVATE yaml-cpp)
 
   # ---- peic::lcm: LCM glue (message conversion, transport) ----
-  file(GLOB PEIC_LCM_SOURCES CONFIGURE_DEPENDS src/lcm/*.cpp)
-  add_library(peic_lcm STATIC ${PEIC_LCM_SOURCES} ${PEIC_LCM_STUB_SOURCE})
-  add_library(peic::lcm ALIAS peic_lcm)
-  set_target_properties(peic_lcm PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME lcm)
-  target_include_directories(peic_lcm PUBLIC
-    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  peic_part(peic_lcm lcm lcm)
   target_link_libraries(peic_lcm PUBLIC peic_lcm_types PkgConfig::LCM Eigen3::Eigen)
 
   add_subdirectory(apps)
@@ -158,7 +155,7 @@ install(TARGETS peic_core peic EXPORT peicTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS peic_lcm_types EXPORT peicTargets)
 if(PEIC_BUILD_APPS)
-  install(TARGETS peic_sim peic_lcm peic_experiment_lib EXPORT peicTargets
+  install(TARGETS peic_sim peic_render peic_lcm peic_experiment_lib EXPORT peicTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 install(DIRECTORY models configs DESTINATION ${CMAKE_INSTALL_DATADIR}/peic)

@@ -44,6 +44,9 @@ peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic_cli peic::peic pe
 peic_app(peic_plant SOURCES peic_plant.cpp LIBS peic_cli peic::sim peic::lcm)
 peic_app(peic_controller SOURCES peic_controller.cpp LIBS peic_cli peic::peic peic::lcm)
 
+# peic_replay: a run's true states as an MP4 (MuJoCo's renderer, headless EGL; ffmpeg encodes).
+peic_app(peic_replay SOURCES peic_replay.cpp LIBS peic_cli peic::sim peic::render peic::peic)
+
 # The experiment runner (Python 3, standard library; matplotlib for figures).
 install(PROGRAMS peic_experiment DESTINATION ${CMAKE_INSTALL_BINDIR})
 

@@ -383,6 +383,8 @@ int main(int argc, char** argv) {
       const auto& c = commands.counters();
       Json j;
       j["robot"] = cfg.run.robot;
+      j["config"] = peic::cli::absolute(config);                    // what peic_replay renders the run with
+      j["mjcf"] = peic::resolve_data_path(repo, cfg.mjcf);         // the plant's model (--plant-model if given)
       j["mode"] = realtime ? "realtime" : "lockstep";
       j["rate_hz"] = cfg.run.rate_hz;
       j["periods"] = periods_run;

@@ -32,6 +32,10 @@ if(PEIC_BUILD_APPS)
   peic_require(PKG_CONFIG_FOUND pkg-config "pkg-config")
   pkg_check_modules(LCM QUIET IMPORTED_TARGET lcm)
   peic_require(LCM_FOUND "liblcm-dev libglib2.0-dev" "LCM 1.3 (pkg-config lcm, which needs glib)")
+  # Headless rendering of runs (peic_replay): EGL; Mesa's EGL and llvmpipe at run time.
+  find_package(OpenGL QUIET COMPONENTS EGL)
+  unset(_COMPONENT)  # FindOpenGL leaves its loop variable set; UseJava's install_jar reads one of that name
+  peic_require(OpenGL_EGL_FOUND "libegl-dev libegl-mesa0 libgl1-mesa-dri" "EGL (headless OpenGL)")
 endif()
 find_program(LCM_GEN_EXECUTABLE lcm-gen)
 peic_require(LCM_GEN_EXECUTABLE liblcm-bin "lcm-gen")

@@ -78,7 +78,8 @@ std::vector<std::string> read_csv_header(const std::string& path) {
   return header_of(in, path);
 }
 
-Eigen::MatrixXd read_csv_columns(const std::string& path, const std::vector<std::string>& columns) {
+Eigen::MatrixXd read_csv_columns(const std::string& path, const std::vector<std::string>& columns,
+                                 NonFinite non_finite) {
   std::ifstream in = open_in(path);
   const std::vector<std::string> header = header_of(in, path);
   std::map<std::string, int> pos;
@@ -116,7 +117,7 @@ Eigen::MatrixXd read_csv_columns(const std::string& path, const std::vector<std:
       errno = 0;
       const double v = std::strtod(cell.c_str(), &end);
       if (end == cell.c_str() || *end != '\0') throw FileError(path, where + "non-numeric value '" + cell + "'");
-      if (!std::isfinite(v)) throw FileError(path, where + "value '" + cell + "' is NaN or Inf (not allowed)");
+      if (!std::isfinite(v) && non_finite == NonFinite::kRefuse) throw FileError(path, where + "value '" + cell + "' is NaN or Inf (not allowed)");
       values.push_back(v);
     }
     ++n;

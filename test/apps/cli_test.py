@@ -170,6 +170,7 @@ def programs(tmp):
         "peic_lcm_log": ([log], "--channel", "PEIC_STATE"),
         "peic_lcm_inject": (["--channel", "PEIC_STATE", "--kind", "garbage"], "--count", "1"),
         "peic_error_bound": (["--config", cfg, "--run", os.path.join(tmp, "run.csv")], "--eta", "0.9"),
+        "peic_replay": ([tmp], "--fps", "10"),
         "peic_lcm_fault_proxy": (["--plant-url", "udpm://239.255.76.67:7601?ttl=0",
                                   "--controller-url", "udpm://239.255.76.67:7602?ttl=0"], "--drop", "0.1"),
     }

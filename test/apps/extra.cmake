@@ -71,6 +71,16 @@ set_tests_properties(apps.closed_loop_rejects_input_delay_beyond_the_period PROP
   PASS_REGULAR_EXPRESSION "input_delay_substeps 9 is not in \\[0, 5\\]")
 include(${CMAKE_CURRENT_SOURCE_DIR}/apps/cli.cmake)
 
+# Videos of runs: peic_replay and peic_experiment --video, decoded again with ffmpeg.
+foreach(t test_two_seconds_give_their_frames_and_the_robot_moves_in_each test_a_robot_at_rest_gives_still_frames
+          test_a_run_that_became_non_finite_plays_to_its_last_finite_state test_experiment_video_covers_the_whole_run
+          test_bad_input_says_what_to_do_and_writes_nothing)
+  add_test(NAME replay.${t}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/replay_test.py
+            --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} Replay.${t})
+  set_tests_properties(replay.${t} PROPERTIES LABELS integration TIMEOUT 300)
+endforeach()
+
 # Robots described as data (test/data/robots/): the programs run them unchanged.
 foreach(t cartpole_physical_eic_tracks_and_balances_20s pendubot_physical_eic_tracks_and_balances_20s
           cartpole_gp_eic_beats_the_physical_model pendubot_gp_eic_beats_the_physical_model

@@ -1,6 +1,7 @@
 // CSV reader: named columns, and errors naming row and column.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -56,6 +57,19 @@ TEST(GpCsv, ErrorsNameRowAndColumn) {
   EXPECT_NE(error_of("", {"a"}).find("empty file"), std::string::npos);
   // a non-numeric column that is not asked for is fine
   EXPECT_EQ(error_of("a,label\n1,left\n", {"a"}), "(no error)");
+}
+
+TEST(GpCsv, NonFiniteCellsOnlyWhenAllowed) {  // a diverged run's record (peic_replay)
+  const fs::path p = write_tmp("diverged.csv", "t,q\n0,0.5\n1,nan\n2,-inf\n");
+  EXPECT_THROW(read_csv_columns(p.string(), {"t", "q"}), peic::FileError);
+  const Eigen::MatrixXd M = read_csv_columns(p.string(), {"t", "q"}, NonFinite::kAllow);
+  ASSERT_EQ(M.rows(), 3);
+  EXPECT_EQ(M(0, 1), 0.5);
+  EXPECT_TRUE(std::isnan(M(1, 1)));
+  EXPECT_TRUE(std::isinf(M(2, 1)) && M(2, 1) < 0);
+  // everything else is still an error
+  const fs::path q = write_tmp("bad.csv", "t,q\n0,x\n");
+  EXPECT_THROW(read_csv_columns(q.string(), {"t", "q"}, NonFinite::kAllow), peic::FileError);
 }
 
 TEST(GpCsv, WriteIsAtomicAndRoundTrips) {

@@ -2,7 +2,7 @@
 """The walls between peic's parts, checked on the build (a unit test, no processes run).
 
 * The core (core/, gp/, dynamics/, control/, rt/) includes neither MuJoCo nor LCM.
-* sim/ never includes control/.
+* sim/ and render/ (the MuJoCo side) never include control/.
 * The controller program includes nothing of MuJoCo, sim/ or experiment/, and
   links no MuJoCo library and no MuJoCo symbol.
 * The plant program includes nothing of control/, experiment/ or Ceres, links no
@@ -107,7 +107,8 @@ class Walls(unittest.TestCase):
                          [MUJOCO, LCM, EXPERIMENT], "the core peic::peic")
 
     def test_sim_never_includes_control(self):
-        self.check_units(sources("src/sim"), headers("sim"), [CONTROL, EXPERIMENT], "sim/")
+        self.check_units(sources("src/sim", "src/render"), headers("sim", "render"), [CONTROL, EXPERIMENT],
+                         "sim/ and render/")
 
     def test_controller_program_has_no_mujoco(self):
         src = os.path.realpath(os.path.join(ARGS.source, "apps", "peic_controller.cpp"))

@@ -16,7 +16,10 @@ std::vector<std::string> read_csv_header(const std::string& path);
 /// "<path>: row R, column C ('name'): <what>" (R = line number, header is row 1, C 1-based)
 /// for a missing column, a ragged row, an empty / non-numeric / NaN / Inf cell; blank lines
 /// are skipped; a file with no data row is refused.
-Eigen::MatrixXd read_csv_columns(const std::string& path, const std::vector<std::string>& columns);
+/// With NonFinite::kAllow, "nan" and "inf" cells are read as such (a record of a run that diverged).
+enum class NonFinite { kRefuse, kAllow };
+Eigen::MatrixXd read_csv_columns(const std::string& path, const std::vector<std::string>& columns,
+                                 NonFinite non_finite = NonFinite::kRefuse);
 
 /// Writes header + rows with 17 significant digits, atomically (temporary file + rename).
 void write_csv(const std::string& path, const std::vector<std::string>& header, const Eigen::MatrixXd& data);

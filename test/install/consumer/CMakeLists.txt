@@ -9,7 +9,7 @@ add_executable(loop_demo loop_demo.cpp)
 target_link_libraries(loop_demo PRIVATE peic::peic)
 
 # Every installed public header compiles in an outside project with the target that owns
-# it (core/ and rt/: peic::core; gp/, dynamics/, control/: peic::peic; sim/: peic::sim; lcm/: peic::lcm; experiment/: peic::experiment;
+# it (core/ and rt/: peic::core; gp/, dynamics/, control/: peic::peic; sim/: peic::sim; render/: peic::render; lcm/: peic::lcm; experiment/: peic::experiment;
 # the generated LCM types: peic::lcm_types): one translation unit per target includes all
 # of that target's headers, so the package is complete.
 file(GLOB_RECURSE _peic_headers RELATIVE ${peic_INCLUDE_DIR} ${peic_INCLUDE_DIR}/peic/*.hpp)
@@ -24,7 +24,7 @@ foreach(_h ${_peic_headers})
   elseif(_h MATCHES "^peic/(core|rt)/")
     set(_target peic::core)
     set(_include ${_h})
-  elseif(_h MATCHES "^peic/(sim|lcm|experiment)/")
+  elseif(_h MATCHES "^peic/(sim|render|lcm|experiment)/")
     set(_target peic::${CMAKE_MATCH_1})
     set(_include ${_h})
   else()
