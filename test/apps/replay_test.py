@@ -69,8 +69,17 @@ class Replay(unittest.TestCase):
     def setUpClass(cls):
         cls.tmp = tempfile.mkdtemp(prefix="peic_replay_test_")
         cls.run_dir = os.path.join(cls.tmp, "run")
-        r = experiment("run", os.path.join(ARGS.repo, "configs", "furuta_eic_physical.yaml"), "--duration", "3",
-                       "--out", cls.run_dir, "--name", "furuta", "--video")
+        # The shipped config without its CPU-time budget per BEM solve: the run's states, and so its
+        # frames, do not depend on how busy the host is (lockstep does the rest).
+        with open(os.path.join(ARGS.repo, "configs", "furuta_eic_physical.yaml")) as f:
+            text = f.read()
+        budget = "time_budget_s: 5.0e-4"
+        if budget not in text:
+            raise AssertionError(f"configs/furuta_eic_physical.yaml: no '{budget}' to lift")
+        config = os.path.join(cls.tmp, "furuta.yaml")
+        with open(config, "w") as f:
+            f.write(text.replace(budget, "time_budget_s: 0"))
+        r = experiment("run", config, "--duration", "3", "--out", cls.run_dir, "--name", "furuta", "--video")
         if r.returncode != 0:
             raise AssertionError(f"peic_experiment run failed ({r.returncode}):\n{r.stdout}\n{r.stderr}")
         cls.experiment_output = r.stdout
