@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -40,35 +41,33 @@ struct Run {
   std::string dir, label;
 };
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw peic::FileError(path, "cannot read");
-  return std::string(std::istreambuf_iterator<char>(f), {});
+const std::string kTruthSuffix = ".truth.csv";
+
+// "LABEL" of a file named LABEL.truth.csv, else "".
+std::string run_label(const fs::path& file) {
+  const std::string name = file.filename().string();
+  const std::size_t n = kTruthSuffix.size();
+  return name.size() > n && name.compare(name.size() - n, n, kTruthSuffix) == 0 ? name.substr(0, name.size() - n) : "";
 }
 
 // RUN as a directory (one run in it, or --run) or as a LABEL.truth.csv file.
 Run find_run(const std::string& arg, const std::string& label) {
-  const std::string suffix = ".truth.csv";
   if (fs::is_regular_file(arg)) {
-    const std::string name = fs::path(arg).filename().string();
-    if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
-      throw peic::FileError(arg, "not a run directory or a LABEL.truth.csv");
-    return {fs::path(arg).parent_path().string().empty() ? "." : fs::path(arg).parent_path().string(),
-            name.substr(0, name.size() - suffix.size())};
+    const std::string own = run_label(arg);
+    if (own.empty()) throw peic::FileError(arg, "not a run directory or a LABEL.truth.csv");
+    const std::string dir = fs::path(arg).parent_path().string();
+    return {dir.empty() ? "." : dir, own};
   }
   if (!fs::is_directory(arg)) throw peic::FileError(arg, "no such run directory or file");
   std::vector<std::string> labels;
-  for (const auto& e : fs::directory_iterator(arg)) {
-    const std::string name = e.path().filename().string();
-    if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
-      labels.push_back(name.substr(0, name.size() - suffix.size()));
-  }
+  for (const auto& e : fs::directory_iterator(arg))
+    if (const std::string l = run_label(e.path()); !l.empty()) labels.push_back(l);
   std::sort(labels.begin(), labels.end());
   std::string list;
   for (const std::string& l : labels) list += (list.empty() ? "" : ", ") + l;
   if (!label.empty()) {
     if (std::find(labels.begin(), labels.end(), label) == labels.end())
-      throw peic::FileError(arg, "no run '" + label + "' (no " + label + suffix + "; runs here: " +
+      throw peic::FileError(arg, "no run '" + label + "' (no " + label + kTruthSuffix + "; runs here: " +
                                      (list.empty() ? "none" : list) + ")");
     return {arg, label};
   }
@@ -146,7 +145,8 @@ int main(int argc, char** argv) {
     if (fs::exists(summary_path)) {
       nlohmann::json j;
       try {
-        j = nlohmann::json::parse(read_text(summary_path));
+        std::ifstream in(summary_path);
+        j = nlohmann::json::parse(in);
       } catch (const nlohmann::json::exception& e) {
         throw peic::FileError(summary_path, std::string("not JSON: ") + e.what());
       }
@@ -190,7 +190,7 @@ int main(int argc, char** argv) {
     // The controller's side, by sequence: e, and the target (q_a^d, q_u^e) of the ghost.
     const std::string merged_path = stem + ".csv";
     const bool have_merged = fs::exists(merged_path);
-    std::vector<long> merged_row;  // by sequence; -1: no controller record
+    std::unordered_map<long long, long> merged_row;  // by sequence
     Eigen::MatrixXd merged;
     if (have_merged) {
       std::vector<std::string> cols = {"sequence"};
@@ -200,11 +200,9 @@ int main(int argc, char** argv) {
       merged = peic::gp::read_csv_columns(merged_path, cols, peic::gp::NonFinite::kAllow);
       for (long r = 0; r < merged.rows(); ++r) {
         const double s = merged(r, 0);
-        if (s < 0 || s > 1e9 || s != std::floor(s))
+        if (s < 0 || s > 1e15 || s != std::floor(s))
           throw peic::FileError(merged_path, "row " + std::to_string(r + 2) + ": sequence is not a count");
-        const auto k = static_cast<std::size_t>(s);
-        if (merged_row.size() <= k) merged_row.resize(k + 1, -1);
-        merged_row[k] = r;
+        merged_row[static_cast<long long>(s)] = r;
       }
     } else if (!quiet) {
       std::fprintf(stderr, "peic_replay: no %s: the video shows the time but not the tracking error\n",
@@ -254,8 +252,7 @@ int main(int argc, char** argv) {
       pose(*data, q);
       const double seq = truth(row, 1);
       long mr = -1;
-      if (have_merged && seq >= 0 && seq < static_cast<double>(merged_row.size()))
-        mr = merged_row[static_cast<std::size_t>(seq)];
+      if (const auto it = merged_row.find(static_cast<long long>(seq)); it != merged_row.end()) mr = it->second;
       overlay.top_left = "t\t" + fixed(truth(row, 0), 2).substr(1) + " s";
       bool with_ghost = false;
       if (mr >= 0) {

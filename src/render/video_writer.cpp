@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -34,16 +35,15 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, const V
                 " x " + std::to_string(height));
   tmp_path_ = path + ".part." + std::to_string(::getpid());
   log_path_ = tmp_path_ + ".log";
-  // A stopped ffmpeg must be an error of write(), not a SIGPIPE that ends this process.
-  struct sigaction current {};
-  if (sigaction(SIGPIPE, nullptr, &current) == 0 && current.sa_handler == SIG_DFL) ::signal(SIGPIPE, SIG_IGN);
-
-  int pipe_fds[2];
-  if (::pipe2(pipe_fds, O_CLOEXEC) != 0) throw Error(path + ": pipe: " + std::strerror(errno));
+  // ffmpeg's stdin is a socket, not a pipe: send(MSG_NOSIGNAL) makes a stopped ffmpeg an error
+  // of write() without touching this process's SIGPIPE disposition.
+  int stream_fds[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, stream_fds) != 0)
+    throw Error(path + ": socketpair: " + std::strerror(errno));
   const int log_fd = ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (log_fd < 0) {
-    ::close(pipe_fds[0]);
-    ::close(pipe_fds[1]);
+    ::close(stream_fds[0]);
+    ::close(stream_fds[1]);
     throw Error(log_path_ + ": cannot write: " + std::strerror(errno));
   }
   char rate[32], size[32], crf[8];
@@ -59,21 +59,21 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, const V
   argv.push_back(nullptr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, pipe_fds[0], STDIN_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, stream_fds[0], STDIN_FILENO);
   posix_spawn_file_actions_adddup2(&actions, log_fd, STDOUT_FILENO);
   posix_spawn_file_actions_adddup2(&actions, log_fd, STDERR_FILENO);
   const int rc = posix_spawnp(&pid_, options.ffmpeg.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  ::close(pipe_fds[0]);
+  ::close(stream_fds[0]);
   ::close(log_fd);
   if (rc != 0) {
-    ::close(pipe_fds[1]);
+    ::close(stream_fds[1]);
     ::unlink(log_path_.c_str());
     pid_ = -1;
     throw Error(path + ": cannot start " + options.ffmpeg + " (" + std::strerror(rc) +
                 "): the videos are encoded by ffmpeg; install the Debian package ffmpeg (scripts/setup)");
   }
-  stdin_fd_ = pipe_fds[1];
+  stdin_fd_ = stream_fds[1];
 }
 
 VideoWriter::~VideoWriter() {
@@ -115,7 +115,7 @@ void VideoWriter::write(const unsigned char* rgb) {
   const std::size_t bytes = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_) * 3;
   std::size_t done = 0;
   while (done < bytes) {
-    const ssize_t n = ::write(stdin_fd_, rgb + done, bytes - done);
+    const ssize_t n = ::send(stdin_fd_, rgb + done, bytes - done, MSG_NOSIGNAL);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) fail("ffmpeg stopped taking frames at frame " + std::to_string(frames_));
     done += static_cast<std::size_t>(n);

@@ -1,5 +1,5 @@
 // An MP4 (H.264) written frame by frame through ffmpeg (Debian package ffmpeg):
-// raw RGB frames piped to its stdin. The file appears only when the video is
+// raw RGB frames sent to its stdin. The file appears only when the video is
 // complete (written beside it, renamed by finish()); a writer destroyed
 // unfinished stops ffmpeg and leaves nothing behind.
 #pragma once
