@@ -16,7 +16,9 @@ const char* kUsage =
     "Decodes an LCM log of peic traffic with the generated types.\n"
     "  (default)       CSV: log_us,channel,type,status,utime,sequence,mode_or_status,sender_us,values...\n"
     "                  (sender_us: a command's controller_utime, the controller's monotonic clock)\n"
-    "                  type is state|command|status|unknown; status is the decoder's verdict";
+    "                  type is state|command|status|unknown; status is the decoder's verdict;\n"
+    "                  values (a state's positions, a command's inputs, a status's step_us) at\n"
+    "                  full precision (%.17g: each parses back to the same double)";
 const char* kFooter = "Exit status: 0 ok, 1 the log cannot be read, 2 usage.";
 
 struct Count {
@@ -51,21 +53,21 @@ int main(int argc, char** argv) {
     // Each peic type has its own fingerprint: try them in turn.
     std::string type = "unknown";
     peic::lcm::DecodeStatus s = peic::lcm::DecodeStatus::kMalformed;
-    char line[1024] = "";
+    char line[2048] = "";
     if ((s = peic::lcm::decode_state(ev->data, ev->datalen, st)) != peic::lcm::DecodeStatus::kMalformed) {
       type = "state";
       int len = std::snprintf(line, sizeof(line), "%lld,%lld,%d,,", static_cast<long long>(st.utime),
                               static_cast<long long>(st.sequence), st.status);
-      for (std::size_t i = 0; i < st.position.size() && len < 900; ++i) len += std::snprintf(line + len, sizeof(line) - len, "%s%.9g", i ? " " : "", st.position[i]);
+      for (std::size_t i = 0; i < st.position.size() && len < 1900; ++i) len += std::snprintf(line + len, sizeof(line) - len, "%s%.17g", i ? " " : "", st.position[i]);
     } else if ((s = peic::lcm::decode_command(ev->data, ev->datalen, cmd)) != peic::lcm::DecodeStatus::kMalformed) {
       type = "command";
       int len = std::snprintf(line, sizeof(line), "%lld,%lld,%d,%lld,", static_cast<long long>(cmd.utime),
                               static_cast<long long>(cmd.sequence), cmd.mode,
                               static_cast<long long>(cmd.controller_utime));
-      for (std::size_t i = 0; i < cmd.input.size() && len < 900; ++i) len += std::snprintf(line + len, sizeof(line) - len, "%s%.9g", i ? " " : "", cmd.input[i]);
+      for (std::size_t i = 0; i < cmd.input.size() && len < 1900; ++i) len += std::snprintf(line + len, sizeof(line) - len, "%s%.17g", i ? " " : "", cmd.input[i]);
     } else if ((s = peic::lcm::decode_status(ev->data, ev->datalen, tel)) != peic::lcm::DecodeStatus::kMalformed) {
       type = "status";
-      std::snprintf(line, sizeof(line), "%lld,%lld,%d,,%.3f", static_cast<long long>(tel.utime),
+      std::snprintf(line, sizeof(line), "%lld,%lld,%d,,%.17g", static_cast<long long>(tel.utime),
                     static_cast<long long>(tel.sequence), tel.safety_flags, tel.step_us);
     } else {
       std::snprintf(line, sizeof(line), ",,,,");

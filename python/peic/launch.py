@@ -12,6 +12,10 @@
 * Readiness, not sleeps: each peic program is started with --ready-file and
   start() returns once that file exists (the program is subscribed and in its
   loop); lcm-logger is ready once it has recorded a probe message.
+* Points in a run, not sleeps: wait_message() returns once a message on a
+  channel of the run's URL satisfies a condition (for example, a command that
+  answers state 800: the run is 2 s in, on the plant's clock). It only waits:
+  a datagram it misses is followed by the next.
 * Teardown in ``finally``: on leaving the block — normally, by an exception,
   Ctrl-C (SIGINT) or SIGTERM — every child still running is stopped in reverse
   start order (its stop signal, then SIGKILL after a timeout), so no peic
@@ -78,6 +82,40 @@ def free_port():
     r = PortReservation()
     r.release()
     return r.port
+
+
+class _Subscriber:
+    """A plain UDP multicast listener on the LCM group and a port: (channel, data) of each LCM
+    small message (magic LC02) it gets; fragmented ones (LC03, larger than peic's) are skipped."""
+
+    def __init__(self, port):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.setsockopt(socket.IPPROTO_IP, _IP_MULTICAST_ALL, 0)
+        s.bind(("", port))
+        s.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP,
+                     socket.inet_aton(GROUP) + socket.inet_aton("0.0.0.0"))
+        self._sock = s
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._sock.close()
+        return False
+
+    def receive(self, timeout):
+        self._sock.settimeout(timeout)
+        try:
+            pkt = self._sock.recv(65536)
+        except socket.timeout:
+            return None
+        if len(pkt) < 9 or struct.unpack_from(">I", pkt)[0] != 0x4C433032:
+            return None
+        end = pkt.find(b"\0", 8)
+        if end < 0:
+            return None
+        return pkt[8:end].decode(errors="replace"), pkt[end + 1:]
 
 
 class Child:
@@ -223,6 +261,33 @@ class Run:
             s.close()
 
     # -- waiting and stopping --
+    def wait_message(self, channel, condition=lambda data: True, timeout=None, port=None):
+        """Waits until a message on channel of this run's URL (or port) satisfies condition(data),
+        data being the LCM-encoded message (fingerprint first); returns data. TimeoutError after
+        timeout (default ready_timeout) s, LaunchError if a child exits meanwhile."""
+        port = port or self.port
+        timeout = self.ready_timeout if timeout is None else timeout
+        with _Subscriber(port) as sub:
+            deadline = time.monotonic() + timeout
+            while True:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError(f"no message on {channel} (port {port}) as waited for within {timeout:g} s")
+                got = sub.receive(min(left, 0.1))
+                if got is not None and got[0] == channel and condition(got[1]):
+                    return got[1]
+                for name, child in self.children.items():
+                    if child.proc.poll() is not None:
+                        raise LaunchError(f"{name} exited ({child.proc.returncode}) while waiting for {channel}: "
+                                          f"{child.log_tail()}")
+
+    def wait_sequence(self, channel, sequence, timeout=None, port=None):
+        """Waits for a peic message (state, command or status: utime and sequence after the
+        fingerprint) on channel whose sequence is at least sequence; returns that sequence."""
+        data = self.wait_message(channel, lambda d: len(d) >= 24 and struct.unpack_from(">q", d, 16)[0] >= sequence,
+                                 timeout, port)
+        return struct.unpack_from(">q", data, 16)[0]
+
     def wait(self, name, timeout=None):
         """Waits for a child to exit; returns its exit status, or None on timeout."""
         try:

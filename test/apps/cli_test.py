@@ -11,7 +11,6 @@ import os
 import re
 import signal
 import socket
-import struct
 import subprocess
 import sys
 import tempfile
@@ -42,28 +41,6 @@ def free_port():
 
 def lcm_url(port):
     return f"udpm://{GROUP}:{port}?ttl=0&recv_buf_size=2097152"
-
-
-def start_logger(port, path, timeout=20.0):
-    """lcm-logger on the port, returned once it has recorded a probe (an LCM small
-    message packed by hand)."""
-    logger = subprocess.Popen(["lcm-logger", f"--lcm-url={lcm_url(port)}", "--flush-interval=10", "-f", path],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + timeout
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
-        seq = 0
-        while time.monotonic() < deadline:
-            s.sendto(struct.pack(">II", 0x4C433032, seq) + b"PEIC_PROBE\0", (GROUP, port))
-            seq += 1
-            time.sleep(0.02)
-            if os.path.exists(path) and os.path.getsize(path) > 0:
-                return logger
-            if logger.poll() is not None:
-                break
-    stop(logger)
-    raise AssertionError(f"lcm-logger recorded nothing on port {port}")
 
 
 def strict_json(text):
@@ -99,37 +76,25 @@ def stop(proc, timeout=10):
     return proc.returncode
 
 
-def lockstep_run(tmp, cfg, duration, log=False, controller_args=(), plant_args=()):
+def lockstep_run(tmp, cfg, duration, controller_args=(), plant_args=()):
     """Controller (--trigger state) and plant (--lockstep) on a private URL, the controller
-    waited for through its --ready-file; with log, lcm-logger records to tmp/log.lcm.
-    Returns (plant rc, controller rc, files)."""
-    port = free_port()
-    url = lcm_url(port)
-    files = {k: os.path.join(tmp, k) for k in ("ctl.json", "plant.json", "ctl.ready", "log.lcm", "ctl.err",
-                                                "plant.err")}
-    logger = None
-    if log:
-        logger = start_logger(port, files["log.lcm"])
-    try:
-        with open(files["ctl.err"], "w") as cerr, open(files["plant.err"], "w") as perr:
-            ctl = subprocess.Popen([tool("peic_controller"), "--config", cfg, "--lcm-url", url, "--trigger", "state",
-                                    "--realtime", "ignore", "--repo", ARGS.repo, "--results", files["ctl.json"],
-                                    "--ready-file", files["ctl.ready"]] + list(controller_args),
-                                   stdout=cerr, stderr=cerr)
-            try:
-                wait_for_file(files["ctl.ready"], ctl)
-                plant_rc = subprocess.run([tool("peic_plant"), "--config", cfg, "--lcm-url", url, "--lockstep",
-                                           "--duration", str(duration), "--repo", ARGS.repo,
-                                           "--summary", files["plant.json"]] + list(plant_args),
-                                          stdout=perr, stderr=perr, timeout=120).returncode
-                ctl_rc = ctl.wait(timeout=10)
-            finally:
-                stop(ctl)
-    finally:
-        if logger is not None:
-            time.sleep(0.1)
-            logger.send_signal(signal.SIGINT)
-            logger.wait(timeout=10)
+    waited for through its --ready-file. Returns (plant rc, controller rc, files)."""
+    url = lcm_url(free_port())
+    files = {k: os.path.join(tmp, k) for k in ("ctl.json", "plant.json", "ctl.ready", "ctl.err", "plant.err")}
+    with open(files["ctl.err"], "w") as cerr, open(files["plant.err"], "w") as perr:
+        ctl = subprocess.Popen([tool("peic_controller"), "--config", cfg, "--lcm-url", url, "--trigger", "state",
+                                "--realtime", "ignore", "--repo", ARGS.repo, "--results", files["ctl.json"],
+                                "--ready-file", files["ctl.ready"]] + list(controller_args),
+                               stdout=cerr, stderr=cerr)
+        try:
+            wait_for_file(files["ctl.ready"], ctl)
+            plant_rc = subprocess.run([tool("peic_plant"), "--config", cfg, "--lcm-url", url, "--lockstep",
+                                       "--duration", str(duration), "--repo", ARGS.repo,
+                                       "--summary", files["plant.json"]] + list(plant_args),
+                                      stdout=perr, stderr=perr, timeout=120).returncode
+            ctl_rc = ctl.wait(timeout=10)
+        finally:
+            stop(ctl)
     return plant_rc, ctl_rc, files
 
 
@@ -142,15 +107,17 @@ class LcmLog(unittest.TestCase):
     def test_summary_flag_before_or_after_the_log(self):
         """--summary is a flag: before or after LOGFILE, the same summary."""
         with tempfile.TemporaryDirectory() as tmp:
-            plant_rc, ctl_rc, files = lockstep_run(tmp, config("furuta_eic_physical.yaml"), 0.2, log=True)
+            log = os.path.join(tmp, "states.lcmlog")  # the plant's own record: every state it published
+            plant_rc, ctl_rc, files = lockstep_run(tmp, config("furuta_eic_physical.yaml"), 0.2,
+                                                   plant_args=["--state-log", log])
             self.assertEqual(plant_rc, 0, text(files["plant.err"]))
-            before = subprocess.run([tool("peic_lcm_log"), "--summary", files["log.lcm"]], capture_output=True,
-                                    text=True, timeout=30)
-            after = subprocess.run([tool("peic_lcm_log"), files["log.lcm"], "--summary"], capture_output=True,
-                                   text=True, timeout=30)
+            before = subprocess.run([tool("peic_lcm_log"), "--summary", log], capture_output=True, text=True,
+                                    timeout=30)
+            after = subprocess.run([tool("peic_lcm_log"), log, "--summary"], capture_output=True, text=True,
+                                   timeout=30)
             self.assertEqual(before.returncode, 0, before.stderr)
             self.assertEqual(after.returncode, 0, after.stderr)
-            self.assertIn("PEIC_STATE", before.stdout)
+            self.assertRegex(before.stdout, r"PEIC_STATE: \d+ events, \d+ decoded, 0 malformed")
             self.assertEqual(before.stdout, after.stdout)
 
 

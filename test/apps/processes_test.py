@@ -106,6 +106,11 @@ class Run:
             self.launch.close()
         return plant_rc, ctl_rc if ctl_rc is not None else self.ctl.returncode
 
+    def wait_answered(self, sequence):
+        """Returns once the controller has answered state `sequence` (a point in the run on the
+        plant's clock, seen on the controller's URL): synchronisation, not a count."""
+        return self.launch.wait_sequence("PEIC_COMMAND", sequence, timeout=60)
+
     def json(self, key):
         with open(self.files[key]) as f:
             return json.loads(f.read(), parse_constant=refuse_constant)
@@ -168,10 +173,10 @@ class Lockstep(unittest.TestCase):
             stepped = {int(r["sequence"]) for r in read_csv(run.files["ctl.csv"])}
             self.assertEqual(len(stepped & set(range(401, 1200))), 799, "a later state went unanswered")
             self.assertNotIn(400, stepped)
-            # What lcm-logger (a best-effort listener) caught agrees with both.
+            # Whatever lcm-logger (a best-effort listener) caught agrees with both; how much it
+            # caught is the host's business, not peic's.
             events = decode_log(run.files["log.lcm"])
             commands = [e for e in events if e["type"] == "command"]
-            self.assertTrue(commands, "the log recorded no command")
             for e in commands:
                 seq, mode = int(e["sequence"]), int(e["mode_or_status"])
                 if seq == 400:
@@ -182,38 +187,46 @@ class Lockstep(unittest.TestCase):
             self.assertFalse(run.json("plant.json")["diverged"])
 
     def test_recorded_log_decodes_with_generated_types(self):
-        """The recorded traffic decodes with the generated types and agrees with the processes' own logs.
-        (Exact decoding counts: the LogDecode unit test writes its own log.)"""
+        """The recorded traffic decodes with the generated types and agrees with the processes' own
+        records: the plant's record of every state it published (--state-log) exactly, and whatever
+        lcm-logger caught (a best-effort listener: what it holds, not how much). (Exact decoding
+        counts of every type: the LogDecode unit test and the Java test write their own logs.)"""
         with tempfile.TemporaryDirectory() as tmp:
-            run = Run(tmp, config("furuta_eic_physical.yaml"), "lockstep", 1)
+            state_log = os.path.join(tmp, "states.lcmlog")
+            run = Run(tmp, config("furuta_eic_physical.yaml"), "lockstep", 1, plant_args=["--state-log", state_log])
             plant_rc, ctl_rc = run.finish()
             self.assertEqual((plant_rc, ctl_rc), (0, 0), run.text("ctl.err") + run.text("plant.err"))
-            out = subprocess.run([tool("peic_lcm_log"), run.files["log.lcm"], "--summary"], capture_output=True,
-                                 text=True, check=True).stdout
-            lines = {l.split(":")[0]: l for l in out.splitlines()}
-            import re
-            plant, ctl = run.json("plant.json"), run.json("ctl.json")
-            for ch, typ, sent in (("PEIC_STATE", "state", None), ("PEIC_COMMAND", "command", ctl["steps"]),
-                                  ("PEIC_STATUS", "status", None)):
-                self.assertIn(ch, lines)
-                self.assertIn(" 0 malformed", lines[ch])
-                n = int(re.search(rf" {typ} (\d+)", lines[ch]).group(1))
-                self.assertGreaterEqual(n, 1, lines[ch])
-            events = decode_log(run.files["log.lcm"])
+            plant = run.json("plant.json")
             truth = {int(r["sequence"]): r for r in read_csv(run.files["truth.csv"])}
             stepped = {int(r["sequence"]): r for r in read_csv(run.files["ctl.csv"])}
             self.assertEqual(plant["periods"], 400)
             self.assertEqual(set(truth), set(range(400)))
             self.assertEqual(set(stepped), set(range(400)))
-            # every recorded state is one the plant published (or its end-of-run repeat), every
-            # recorded control command is the one the controller logged for that state (%.9g)
-            for e in events:
+            # the plant's record: each period's state once, in order, as the controller read it, then
+            # the end-of-run states
+            published = decode_log(state_log)
+            self.assertTrue(all(e["type"] == "state" and e["status"] == "ok" for e in published))
+            seqs = [int(e["sequence"]) for e in published]
+            self.assertEqual(seqs[:400], list(range(400)))
+            self.assertTrue(len(seqs) > 400 and all(int(e["mode_or_status"]) & 32 for e in published[400:]))
+            for e in published[:400]:
+                q = [float(v) for v in e["values"].split()]
+                row = stepped[int(e["sequence"])]
+                self.assertEqual(q, [float(row["q1"]), float(row["q2"])], e)
+            # lcm-logger's file: decodes with 0 malformed; every state in it is one the plant published
+            # (or its end-of-run repeat), every control command the one the controller logged (%.17g)
+            out = subprocess.run([tool("peic_lcm_log"), run.files["log.lcm"], "--summary"], capture_output=True,
+                                 text=True, check=True).stdout
+            for line in out.splitlines():
+                if line.startswith(("PEIC_STATE:", "PEIC_COMMAND:", "PEIC_STATUS:")):  # not the logger's probe
+                    self.assertIn(" 0 malformed", line)
+            for e in decode_log(run.files["log.lcm"]):
                 if e["type"] == "state":
                     seq = int(e["sequence"])
                     self.assertTrue(seq in truth or int(e["mode_or_status"]) & 32, e)  # STATUS_END_OF_RUN
                 elif e["type"] == "command" and int(e["mode_or_status"]) == 0:
                     u = float(e["values"].split()[0])
-                    self.assertAlmostEqual(u, float(stepped[int(e["sequence"])]["u1"]), delta=1e-8 * max(1.0, abs(u)))
+                    self.assertAlmostEqual(u, float(stepped[int(e["sequence"])]["u1"]), delta=1e-12 * max(1.0, abs(u)))
 
 
 def host_froze(test, c, p, what):
@@ -270,7 +283,7 @@ class Faults(unittest.TestCase):
     def test_killed_plant_gives_zero_command_within_3_periods_and_exit(self):
         with tempfile.TemporaryDirectory() as tmp:
             run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", 10)
-            time.sleep(2.0)  # a point in the run; nothing below depends on its length
+            run.wait_answered(800)  # 2 s into the run on the plant's clock, the controller answering
             run.plant.kill()
             plant_rc, ctl_rc = run.finish(stop_controller=False)
             self.assertEqual(ctl_rc, 3, run.text("ctl.err"))
@@ -294,7 +307,7 @@ class Faults(unittest.TestCase):
     def test_killed_controller_plant_watchdog_zeroes_input(self):
         with tempfile.TemporaryDirectory() as tmp:
             run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", 4, plant_args=["--watchdog-ms", "20"])
-            time.sleep(2.0)
+            run.wait_answered(800)
             run.ctl.kill()
             plant_rc, _ = run.finish(stop_controller=False)
             self.assertEqual(plant_rc, 0, run.text("plant.err"))
@@ -362,7 +375,7 @@ class HostStall(unittest.TestCase):
     def freeze(self, policy):
         with tempfile.TemporaryDirectory() as tmp:
             run = Run(tmp, config("furuta_eic_physical.yaml"), "realtime", 5, plant_args=["--stall-policy", policy])
-            time.sleep(2.0)
+            run.wait_answered(800)
             run.plant.send_signal(signal.SIGSTOP)
             run.ctl.send_signal(signal.SIGSTOP)
             time.sleep(0.15)  # at least 150 ms: the assertions below hold for any longer freeze too
