@@ -18,9 +18,45 @@ void LoopOptions::validate() const {
   need(state_wait_ns > 0, "state_wait_ns", "must be > 0 (the stale time: how long to wait for a state)");
   need(state_poll_ns > 0 && state_poll_ns <= state_wait_ns, "state_poll_ns", "must be in (0, state_wait_ns]");
   need(max_wait_ns > 0, "max_wait_ns", "must be > 0 (how soon a waiting loop sees the stop flag)");
+  need(end_of_run_states >= 1, "end_of_run_states", "must be >= 1 (2: one corrupted status bit ends nothing)");
+  need(shutdown_commands >= 0, "shutdown_commands", "must be >= 0");
 }
 
-ControlLoop::ControlLoop(const LoopOptions& options, Clock& clock) : opt_((options.validate(), options)), clock_(clock) {}
+ControlLoop::ControlLoop(const LoopOptions& options, const SafetyOptions& safety, Clock& clock)
+    : opt_((options.validate(), options)), supervisor_(safety, 0), clock_(clock) {}
+
+void ControlLoop::record_safety_event(const Cycle& c, const Verdict& v, std::int64_t age_ns) noexcept {
+  const std::int64_t n = supervisor_.safe_events();
+  if (n < 1 || n > ExitReport::kEventsKept) return;
+  SafetyEventRecord& e = report_.events[n - 1];
+  if (e.cycles++ > 0) return;
+  // the event's first cycle: its reaction, on this loop's clock
+  e.t_s = last_.utime * 1e-6;
+  e.reasons = v.reasons;
+  e.reaction_ms = (clock_.now_ns() - last_.receive_ns) * 1e-6;
+  e.wake_late_ms = c.wake_late_ns() * 1e-6;
+  e.planned_ms = (c.planned_wake_ns - last_.receive_ns) * 1e-6;  // the loop's plan for this cycle
+  e.age_ms = age_ns * 1e-6;                                       // the state's age it saw
+}
+
+void ControlLoop::begin_run() noexcept {
+  report_ = ExitReport{};
+  supervisor_.restart(clock_.now_ns());
+  u_.setZero(0);
+}
+
+void ControlLoop::close_report() noexcept {
+  ExitReport& r = report_;
+  r.cycles = cycles_;
+  r.deadline_misses = misses_;
+  r.skipped_periods = skipped_;
+  r.cycles_without_fresh_state = no_fresh_;
+  r.safe_events = supervisor_.safe_events();
+  r.safe_cycles = supervisor_.safe_cycles();
+  r.reasons_seen = supervisor_.reasons_seen();
+  r.wake_latency_us = wake_hist_;
+  r.step_us = step_hist_;
+}
 
 void ControlLoop::wait_clock(Cycle& c) noexcept {
   clock_.sleep_until(next_wake_ns_);

@@ -25,6 +25,7 @@ const char* reason_name(unsigned r) noexcept {
   if (r & kNonFinite) return "non_finite";
   if (r & kOutOfRange) return "out_of_range";
   if (r & kPlantFault) return "plant_fault";
+  if (r & kBadCommand) return "bad_command";
   if (r & kStale) return "stale";
   return "none";
 }
@@ -33,6 +34,7 @@ const char* reason_text(unsigned r) noexcept {
   if (r & kNonFinite) return "non-finite reading in the state";
   if (r & kOutOfRange) return "reading out of range (balance lost or velocity beyond the limit)";
   if (r & kPlantFault) return "the plant reports a fault";
+  if (r & kBadCommand) return "the control law's command is not finite";
   if (r & kStale) return "state is stale (plant silent)";
   return "none";
 }
@@ -43,6 +45,13 @@ Supervisor::Supervisor(const SafetyOptions& options, std::int64_t start_ns)
       stale_ns_(to_ns(options.stale_s)),
       grace_ns_(to_ns(options.grace_s)),
       wait_first_ns_(to_ns(options.wait_first_s)) {}
+
+void Supervisor::restart(std::int64_t start_ns) noexcept {
+  start_ns_ = start_ns;
+  safe_cycles_ = safe_events_ = since_ns_ = 0;
+  seen_ = kSafetyNone;
+  in_event_ = false;
+}
 
 Verdict Supervisor::before_first_state(std::int64_t now_ns) noexcept {
   Verdict v;

@@ -8,13 +8,7 @@
 // guard checks what this file inlines. The guard reports through eigen_assert,
 // compiled out in Release; as in test/dynamics/no_allocation_test.cpp it is
 // routed to a flag here, so that check is on in every build type.
-inline bool g_eigen_assert_failed = false;
-#define eigen_assert(x)                     \
-  do {                                      \
-    if (!(x)) g_eigen_assert_failed = true; \
-  } while (false)
-#define EIGEN_RUNTIME_NO_MALLOC
-#include <Eigen/Core>
+#include "eigen_malloc_guard.hpp"  // first: before any Eigen header
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,13 +1,7 @@
 // massT/biasT (and forward_dynamics) of every model never touch the heap.
 // Eigen's malloc guard reports through eigen_assert, which is compiled out in
 // Release; this test routes it to a flag instead, so the check is always on.
-inline bool g_eigen_assert_failed = false;
-#define eigen_assert(x)                       \
-  do {                                        \
-    if (!(x)) g_eigen_assert_failed = true;   \
-  } while (false)
-#define EIGEN_RUNTIME_NO_MALLOC
-#include <Eigen/Core>
+#include "eigen_malloc_guard.hpp"  // first: before any Eigen header
 #include <gtest/gtest.h>
 
 #include "peic/dynamics/forward_dynamics.hpp"

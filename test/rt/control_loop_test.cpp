@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fake_clock.hpp"
+#include "refused.hpp"
 #include "peic/rt/supervisor.hpp"
 
 namespace peic::rt {
@@ -51,7 +52,7 @@ template <class Last>
 std::vector<Cycle> run_until(ControlLoop& loop, ScriptedPlant& plant, Last last) {
   std::vector<Cycle> seen;
   std::atomic<bool> stop{false};
-  loop.run(plant,
+  loop.run_cycles(plant,
            [&](const Cycle& c) {
              seen.push_back(c);
              return last(c) ? StepResult::kStop : StepResult::kDone;
@@ -77,7 +78,7 @@ TEST(ControlLoop, ClockTriggerKeepsTheGridSkipsPastWakeUpsAndCountsMisses) {
   std::vector<Cycle> seen;
   const std::int64_t t0 = clock.now_ns();
   std::atomic<bool> stop{false};
-  loop.run(plant,
+  loop.run_cycles(plant,
            [&](const Cycle& c) {
              seen.push_back(c);
              if (c.index == 3) clock.advance(2 * kT + kT / 2);  // this step takes 2.5 periods
@@ -223,7 +224,7 @@ TEST(ControlLoop, ArrivalWatchdogKeepsTheRateWhenThePlantFallsSilent) {
   std::int64_t first_safe_ns = 0, receive_ns = 0;
   std::vector<Cycle> seen;
   std::atomic<bool> stop{false};
-  loop.run(plant,
+  loop.run_cycles(plant,
            [&](const Cycle& c) {
              seen.push_back(c);
              if (c.fresh) receive_ns = c.state_receive_ns;
@@ -265,7 +266,7 @@ TEST(ControlLoop, ArrivalTriggerCountsMissesFromTheArrivalAndTakesTheNewestState
   ScriptedPlant plant{clock, a, true, 10 * kUs};
   std::vector<Cycle> seen;
   std::atomic<bool> stop{false};
-  loop.run(plant,
+  loop.run_cycles(plant,
            [&](const Cycle& c) {
              seen.push_back(c);
              if (c.index == 4) clock.advance(2 * kT + kT / 5);  // this step takes 2.2 periods
@@ -290,7 +291,7 @@ TEST(ControlLoop, IdleStepsAreNotTimedAndTheStopFlagEndsTheLoop) {
   ScriptedPlant plant{clock, {}};
   std::atomic<bool> stop{false};
   int calls = 0;
-  loop.run(plant,
+  loop.run_cycles(plant,
            [&](const Cycle&) {
              if (++calls == 5) stop = true;
              return StepResult::kIdle;
@@ -302,16 +303,7 @@ TEST(ControlLoop, IdleStepsAreNotTimedAndTheStopFlagEndsTheLoop) {
 }
 
 TEST(LoopOptions, BadValuesAreRefusedWithTheFieldNamed) {
-  test::FakeClock clock;
-  auto refused = [&](LoopOptions o, const char* field) {
-    try {
-      ControlLoop loop(o, clock);
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-      return;
-    }
-    ADD_FAILURE() << field << " accepted";
-  };
+  const auto refused = [](const LoopOptions& o, const char* field) { test::expect_refused(o, field); };
   LoopOptions o;
   o.period_ns = 0;
   refused(o, "period_ns");

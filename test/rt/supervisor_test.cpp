@@ -1,6 +1,7 @@
 // rt::Supervisor on a fake timeline: stale state, grace, non-finite readings,
 // limits, plant faults, a plant that comes back, a plant that never answers.
 #include "peic/rt/supervisor.hpp"
+#include "refused.hpp"
 
 #include <gtest/gtest.h>
 
@@ -140,15 +141,7 @@ TEST(Supervisor, ZeroGraceExitsOnTheSecondCycleOfAnEvent) {
 }
 
 TEST(SafetyOptions, BadValuesAreRefusedWithTheFieldNamed) {
-  auto refused = [](SafetyOptions o, const char* field) {
-    try {
-      o.validate();
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-      return;
-    }
-    ADD_FAILURE() << field << " accepted";
-  };
+  const auto refused = [](const SafetyOptions& o, const char* field) { test::expect_refused(o, field); };
   SafetyOptions o = options();
   o.stale_s = 0;
   refused(o, "stale_s");

@@ -2,7 +2,8 @@
 // state and says what to do -- run the controller, command a safe stop (zero
 // input), or give up. Its checks: a stale state (the plant silent), a
 // non-finite reading, a position or velocity beyond its limit, a fault the
-// plant reports, no state at all since the start (a dead peer). A safety event
+// plant reports, a command the law made non-finite, no state at all since the
+// start (a dead peer). rt::ControlLoop runs it every cycle. A safety event
 // lasting longer than the grace period ends the loop. Times are the caller's
 // clock [ns]; nothing here allocates, blocks or throws after construction.
 #pragma once
@@ -34,8 +35,10 @@ enum SafetyReason : unsigned {
   kNonFinite = 2,
   kOutOfRange = 4,
   kPlantFault = 8,
+  kBadCommand = 16,  ///< the law's command is not finite (it is not sent)
 };
-/// The most severe reason, as a word ("non_finite", "out_of_range", "plant_fault", "stale", "none").
+/// The most severe reason, as a word ("non_finite", "out_of_range", "plant_fault", "bad_command",
+/// "stale", "none").
 const char* reason_name(unsigned reasons) noexcept;
 /// The same as a phrase for messages ("state is stale (plant silent)", ...).
 const char* reason_text(unsigned reasons) noexcept;
@@ -55,7 +58,9 @@ enum class Reaction {
   kSafeStop,           ///< command zero input
   kExit,               ///< give up (exit_cause says why); the caller leaves the robot safe
 };
-enum class ExitCause { kNone, kNoFirstState, kGraceExceeded };
+/// Why a control loop ended: stopped from outside (the stop flag), no state within
+/// wait_first_s, one safety event longer than grace_s, the plant's end of run.
+enum class ExitCause { kNone, kNoFirstState, kGraceExceeded, kEndOfRun };
 
 struct Verdict {
   Reaction reaction = Reaction::kWaitForFirstState;
@@ -68,6 +73,8 @@ class Supervisor {
  public:
   /// Validates the options (std::invalid_argument); start_ns: when the loop started.
   Supervisor(const SafetyOptions& options, std::int64_t start_ns);
+  /// Forgets every count and event; the loop (re)starts at start_ns.
+  void restart(std::int64_t start_ns) noexcept;
 
   /// Before the first state: wait, or exit once wait_first_s has passed.
   Verdict before_first_state(std::int64_t now_ns) noexcept;
