@@ -106,7 +106,7 @@ inline std::string beside_file(const std::string& file, const std::string& rel) 
 inline const std::set<std::string>& experiment_top_level_keys() {
   static const std::set<std::string> keys{"name", "robot", "controller", "plant", "rate_hz", "duration_s",
                                           "input_limits", "balance_loss_limit", "initial_q", "trajectory",
-                                          "reference_ramp_s", "sensors", "excitation"};
+                                          "reference_ramp_s", "sensors", "excitation", "safety", "realtime"};
   return keys;
 }
 
