@@ -25,7 +25,7 @@ endif()
 add_library(peic_cli STATIC common/cli.cpp common/summary_json.cpp)
 set_target_properties(peic_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)  # also in the Python module
 target_include_directories(peic_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json peic_core)
 target_compile_definitions(peic_cli PRIVATE
   PEIC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}"
   PEIC_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/peic")
@@ -41,8 +41,9 @@ peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic_cli peic::peic pe
 
 # The two processes of a run over LCM: the MuJoCo plant and the real-time controller.
 # Each sees only its own side (test/apps/walls_test.py): the controller no MuJoCo, the plant no control/.
-peic_app(peic_plant SOURCES peic_plant.cpp LIBS peic_cli peic::sim peic::lcm)
-peic_app(peic_controller SOURCES peic_controller.cpp LIBS peic_cli peic::peic peic::lcm)
+peic_app(peic_plant SOURCES peic_plant.cpp plant/records.cpp LIBS peic_cli peic::sim peic::lcm)
+peic_app(peic_controller SOURCES peic_controller.cpp controller/telemetry.cpp controller/results.cpp
+         LIBS peic_cli peic::peic peic::lcm)
 
 # peic_replay: a run's true states as an MP4 (MuJoCo's renderer, headless EGL; ffmpeg encodes).
 peic_app(peic_replay SOURCES peic_replay.cpp LIBS peic_cli peic::sim peic::render peic::peic)

@@ -2,10 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
 #include "peic/core/error.hpp"
+#include "peic/core/version.hpp"
 
 namespace peic::cli {
 
@@ -38,8 +40,55 @@ Json percentiles(const rt::LatencyHistogram& h) {
   return j;
 }
 
+Json plant_report_json(const rt::PlantReport& r, const rt::PlantLoopOptions& loop, const std::string& stall_policy) {
+  Json j;
+  j["periods"] = r.periods_run;
+  j["duration_s"] = r.periods_run * (loop.period_ns * 1e-9);
+  j["commands_applied"] = r.commands_applied;
+  j["watchdog_periods"] = r.watchdog_periods;
+  j["watchdog"] = {{"timeout_ms", loop.watchdog_ns * 1e-6}, {"trips", r.watchdog_trips}};
+  if (r.watchdog_trips > 0) {
+    j["watchdog"]["first_trip"] = {{"t_s", r.first_trip.t_s}, {"after_last_command_ms", r.first_trip.after_ms}};
+    j["watchdog"]["last_trip"] = {{"t_s", r.last_trip.t_s},
+                                  {"after_last_command_ms", r.last_trip.after_ms},
+                                  {"planned_after_last_command_ms", r.last_trip.planned_after_ms}};
+  }
+  j["round_trip_us"] = percentiles(r.round_trip_us);
+  if (loop.pacing == rt::Pacing::kRealtime) {
+    j["step_lateness_us"] = percentiles(r.step_lateness_us);
+    j["host_stalls"] = {{"policy", stall_policy},
+                        {"threshold_ms", loop.stall_ns * 1e-6},
+                        {"count", r.host_stalls},
+                        {"total_ms", r.stalled_ns * 1e-6},
+                        {"longest_ms", r.longest_stall_ns * 1e-6},
+                        {"paused_ms", r.paused_ns * 1e-6},
+                        {"caught_up_periods", r.late_periods}};
+  }
+  if (r.readings_missed > 0) {
+    Json outages = Json::array();
+    for (std::int64_t i = 0; i < std::min<std::int64_t>(r.sensor_faults, rt::PlantReport::kOutagesKept); ++i) {
+      const rt::SensorOutage& o = r.outages[i];
+      outages.push_back({{"t_s", o.t_s},
+                         {"planned_ms", o.planned_ms},
+                         {"flagged_ms", o.flagged_ms},
+                         {"safe_command_ms", o.safe_command_ms < 0 ? Json(nullptr) : Json(o.safe_command_ms)},
+                         {"periods", o.periods},
+                         {"resumed", o.resumed}});
+    }
+    j["readings"] = {{"missed", r.readings_missed}, {"sensor_faults", r.sensor_faults}, {"outages", outages}};
+  }
+  return j;
+}
+
+Json provenance() { return {{"version", peic::version()}, {"revision", peic::source_revision()}}; }
+
 // Invalid UTF-8 (a file name) is replaced, not an exception.
 void write_json_file(const std::string& path, const Json& j) {
+  if (j.is_object() && !j.contains("peic")) {
+    Json with = {{"peic", provenance()}};
+    for (auto it = j.begin(); it != j.end(); ++it) with[it.key()] = it.value();
+    return write_json_file(path, with);
+  }
   write_file(path, j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
 }
 

@@ -1,6 +1,7 @@
 // The programs' JSON files (--results, --summary, --ready-file): built as
 // nlohmann::ordered_json (keys in the order written), dumped with indent 2 to
-// PATH.tmp and renamed to PATH. A non-finite number is written as null.
+// PATH.tmp and renamed to PATH. A non-finite number is written as null. Every
+// file records which peic wrote it: {"peic": {"version", "revision"}} first.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "peic/rt/histogram.hpp"
+#include "peic/rt/plant_loop.hpp"
 
 namespace peic::cli {
 
@@ -24,7 +26,16 @@ Json json_vector(const Vec& v) {
   return j;
 }
 
-/// Writes j (indent 2) to path.tmp and renames it to path; throws peic::FileError.
+/// {"version": peic::version(), "revision": peic::source_revision()}.
+Json provenance();
+
+/// What a plant's loop did (rt::PlantReport), as the summaries of peic_plant and a device
+/// driver write it: periods, watchdog, round trip; real time: step lateness and host stalls;
+/// a device's readings and sensor faults (when any was missed).
+Json plant_report_json(const rt::PlantReport& r, const rt::PlantLoopOptions& loop, const std::string& stall_policy);
+
+/// Writes j (indent 2) to path.tmp and renames it to path; throws peic::FileError. An object
+/// without a "peic" key gets provenance() as its first entry.
 void write_json_file(const std::string& path, const Json& j);
 
 /// The readiness signal: one line {"program": program, "pid": this process} in path.tmp,

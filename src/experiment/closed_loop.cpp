@@ -1,10 +1,12 @@
 #include "peic/experiment/closed_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
 #include "peic/core/error.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
+#include "peic/sim/robot.hpp"
 
 namespace peic::experiment {
 
@@ -18,15 +20,6 @@ RunOptions run_options(const ExperimentConfig& cfg) {
   if (!q0.empty()) opt.q0 = Eigen::Map<const Eigen::VectorXd>(q0.data(), q0.size());
   opt.joint_from_model = cfg.plant.run.description.joint_from_model;
   return opt;
-}
-
-int substeps_per_period(const sim::MujocoPlant& plant, double rate_hz, const std::string& who) {
-  const double T = 1.0 / rate_hz;
-  const int substeps = static_cast<int>(std::lround(T / plant.timestep()));
-  if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
-    throw Error(who + ": the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
-                std::to_string(plant.timestep()) + " s");
-  return substeps;
 }
 
 RunLog make_run_log(int n, int m, int K) {
@@ -45,16 +38,14 @@ RunLog make_run_log(int n, int m, int K) {
   return log;
 }
 
-RunSetup::RunSetup(const sim::MujocoPlant& plant, const sim::SensorModel& sensors, const RunOptions& opt,
-                   const std::string& who)
-    : N(plant.dof()), n(plant.num_inputs()), m(N - n) {
+RunSetup::RunSetup(const Plant& plant, const RunOptions& opt, const std::string& who)
+    : N(plant.num_joints()), n(plant.num_inputs()), m(N - n) {
   check_joint_from_model(opt.joint_from_model, N, n, who);
-  // theta = J q: the plant and the sensors live on the joints, the rest on q
+  // theta = J q: the plant and its sensors live on the joints, the rest on q
   mapped = !is_identity_map(opt.joint_from_model);
   if (mapped) model_from_joint = inverse_map(opt.joint_from_model);
   T = 1.0 / opt.rate_hz;
-  substeps = substeps_per_period(plant, opt.rate_hz, who);
-  if (sensors.size() != N) throw Error(who + ": sensor model size does not match the plant");
+  substeps = plant.substeps_per_period(opt.rate_hz, who);
   K = static_cast<int>(std::lround(opt.duration_s * opt.rate_hz));
   if (opt.input_delay_substeps < 0 || opt.input_delay_substeps > substeps)
     throw Error(who + ": input_delay_substeps " + std::to_string(opt.input_delay_substeps) + " is not in [0, " +
@@ -74,41 +65,47 @@ int RunSetup::outage_at(int k) const {
   return what;
 }
 
-void RunSetup::start(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt) const {
+void RunSetup::start(Plant& plant, const RunOptions& opt) const {
   const Eigen::VectorXd q0 = opt.q0.size() == N ? opt.q0 : Eigen::VectorXd::Zero(N);
   plant.reset(mapped ? Eigen::VectorXd(opt.joint_from_model * q0) : q0);
-  sensors.reset(plant.q());
 }
 
-RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
-                       const RunOptions& opt) {
-  const RunSetup rs(plant, sensors, opt, "run_closed_loop");
+namespace {
+
+// The one in-process loop: with a controller (closed loop, u = its u + the excitation) or
+// without (open loop, u = the excitation), both clamped to u_max.
+RunLog run_loop(Plant& plant, control::BalanceController* controller, const VecNd& u_max, const RunOptions& opt,
+                const std::string& who) {
+  const RunSetup rs(plant, opt, who);
   const int n = rs.n, K = rs.K, substeps = rs.substeps;
   const double T = rs.T;
   auto to_model = [&rs](const Eigen::VectorXd& th) { return rs.to_model(th); };
   RunLog log = rs.make_log();
-  rs.start(plant, sensors, opt);
-  controller.reset();
+  rs.start(plant, opt);
+  if (controller) controller->reset();
 
-  Eigen::VectorXd thm, thdm, qm, qdm, u = Eigen::VectorXd::Zero(n), u_prev = u;
-  control::SensorReading reading;
+  rt::DeviceReading reading;
+  Eigen::VectorXd th, thd, thdd, qm, qdm;
+  VecNd u = VecNd::Zero(n), u_prev = u;
+  control::SensorReading sensed;
   control::Command cmd;
-  const VecNd& u_max = controller.config().u_max;
   for (int k = 0; k < K; ++k) {
     // Time stamps as the plant process sends them (integer microseconds,
     // lcmt_robot_state.utime), so an LCM lockstep run is bit-identical.
     const double t = static_cast<double>(k * std::llround(T * 1e6)) * 1e-6;
-    const Eigen::VectorXd th_true = plant.q();
-    const Eigen::VectorXd q_true = to_model(th_true);
-    sensors.sample(th_true, thm, thdm);  // encoders on the joints
-    qm = to_model(thm);
-    qdm = to_model(thdm);
-    reading.t = t;
-    reading.q = qm;
-    reading.qd = qdm;
+    plant.true_state(th, thd, thdd);
+    const Eigen::VectorXd q_true = to_model(th);
+    plant.read(reading, 0);  // encoders on the joints
+    qm = to_model(Eigen::VectorXd(reading.q));
+    qdm = to_model(Eigen::VectorXd(reading.qd));
     const int outage = rs.outage_at(k);  // 0: none; 1: the plant holds; 2: its watchdog zeroes
-    if (outage == 0) {
-      controller.step(reading, t, cmd);
+    if (!controller) {
+      u.setZero();
+    } else if (outage == 0) {
+      sensed.t = t;
+      sensed.q = qm;
+      sensed.qd = qdm;
+      controller->step(sensed, t, cmd);
       u = cmd.u;
     } else if (outage == 2) {
       u.setZero();  // the plant's watchdog
@@ -123,38 +120,64 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
     // log the sample the controller saw and the input it produced
     log.t[k] = t;
     log.q_true.row(k) = q_true.transpose();
-    log.qd_true.row(k) = to_model(plant.qd()).transpose();
+    log.qd_true.row(k) = to_model(thd).transpose();
     log.q_meas.row(k) = qm.transpose();
     log.qd_meas.row(k) = qdm.transpose();
-    const control::ControllerData& d = controller.data();
-    log.qa_ref.row(k) = Eigen::VectorXd(d.qa_ref).transpose();
-    log.qe.row(k) = Eigen::VectorXd(d.qe).transpose();
-    if (outage == 0) log.qdd_cmd.row(k) = Eigen::VectorXd(d.qdd_cmd).transpose();
-    log.var.row(k) = Eigen::VectorXd(d.var).transpose();
-    log.u.row(k) = u.transpose();
-    log.bem_ok[k] = cmd.bem_ok;
-    log.saturated[k] = cmd.saturated;
+    if (controller) {
+      const control::ControllerData& d = controller->data();
+      log.qa_ref.row(k) = Eigen::VectorXd(d.qa_ref).transpose();
+      log.qe.row(k) = Eigen::VectorXd(d.qe).transpose();
+      if (outage == 0) log.qdd_cmd.row(k) = Eigen::VectorXd(d.qdd_cmd).transpose();
+      log.var.row(k) = Eigen::VectorXd(d.var).transpose();
+      log.bem_ok[k] = cmd.bem_ok;
+      log.saturated[k] = cmd.saturated;
+    }
+    log.u.row(k) = Eigen::VectorXd(u).transpose();
     log.steps = k + 1;
 
     // zero-order hold over the control period, after the latency
     const int delay = opt.input_delay_substeps;  // in [0, substeps] (RunSetup)
-    sim::step_period(plant, substeps, [&](int j) -> const Eigen::VectorXd& { return j < delay ? u_prev : u; });
+    for (int j = 0; j < substeps; ++j) plant.write(j < delay ? u_prev : u);
     u_prev = u;
-    log.qdd_true.row(k) = to_model(plant.qdd()).transpose();
+    plant.true_state(th, thd, thdd);
+    log.qdd_true.row(k) = to_model(thdd).transpose();
 
-    // failure checks on the true state (evaluation): balance on q_u, range on the joints
-    const std::string why = sim::divergence(plant, rs.model_from_joint, opt.balance_loss_limit);
+    // failure checks on the true state (evaluation): balance on q_u, the plant's own limits
+    const std::string why = plant.failure(rs.model_from_joint, opt.balance_loss_limit);
     if (!why.empty()) {
       log.failed = true;
       log.fail_time = (k + 1) * T;
       log.fail_reason = why;
-      if (opt.stop_on_failure) break;
+      if (opt.stop_on_failure || !controller) break;
     }
   }
-  log.bem_failures = controller.data().bem_failures;
-  log.bem_timeouts = controller.data().bem_timeouts;
-  log.saturations = controller.data().saturations;
+  if (controller) {
+    log.bem_failures = controller->data().bem_failures;
+    log.bem_timeouts = controller->data().bem_timeouts;
+    log.saturations = controller->data().saturations;
+  }
   return log;
+}
+
+}  // namespace
+
+RunLog run_closed_loop(Plant& plant, control::BalanceController& controller, const RunOptions& opt) {
+  return run_loop(plant, &controller, controller.config().u_max, opt, "run_closed_loop");
+}
+
+RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
+                       const RunOptions& opt) {
+  sim::MujocoRobot robot(plant, sensors);
+  return run_closed_loop(robot, controller, opt);
+}
+
+RunLog run_open_loop(Plant& plant, const std::vector<double>& u_max, const RunOptions& opt) {
+  if (static_cast<int>(u_max.size()) != plant.num_inputs())
+    throw Error("run_open_loop: expected " + std::to_string(plant.num_inputs()) + " input limits");
+  if (static_cast<int>(opt.excitation.size()) != plant.num_inputs())
+    throw Error("run_open_loop: the excitation needs one input per actuated joint");
+  return run_loop(plant, nullptr, Eigen::Map<const Eigen::VectorXd>(u_max.data(), u_max.size()), opt,
+                  "open-loop excitation");
 }
 
 ErrorStats error_stats(const RunLog& log, double t_from) {

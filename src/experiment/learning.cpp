@@ -14,6 +14,7 @@
 #include "peic/control/controller_stack.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
 #include "peic/gp/predict.hpp"
+#include "peic/sim/robot.hpp"
 
 namespace peic::experiment {
 
@@ -214,47 +215,6 @@ Eigen::VectorXd validation_bounds(const ExperimentConfig& cfg, const std::vector
   return Eigen::Map<const Eigen::VectorXd>(b.data(), N);
 }
 
-namespace {
-
-/// u = excitation only (clamped to the input limits); same logging as run_closed_loop.
-RunLog run_open_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt,
-                     const std::vector<double>& u_max) {
-  const RunSetup rs(plant, sensors, opt, "open-loop excitation");
-  RunLog log = rs.make_log();
-  rs.start(plant, sensors, opt);
-  const int n = rs.n;
-  Eigen::VectorXd thm, thdm, u(n);
-  for (int k = 0; k < rs.K; ++k) {
-    const double t = k * rs.T;
-    const Eigen::VectorXd th = plant.q();
-    sensors.sample(th, thm, thdm);
-    for (int i = 0; i < n; ++i) {
-      double x, xd, xdd;
-      opt.excitation[i].eval(t, x, xd, xdd);
-      u[i] = std::clamp(x, -u_max[i], u_max[i]);
-    }
-    log.t[k] = t;
-    log.q_true.row(k) = rs.to_model(th).transpose();
-    log.qd_true.row(k) = rs.to_model(plant.qd()).transpose();
-    log.q_meas.row(k) = rs.to_model(thm).transpose();
-    log.qd_meas.row(k) = rs.to_model(thdm).transpose();
-    log.u.row(k) = u.transpose();
-    log.steps = k + 1;
-    sim::step_period(plant, rs.substeps, [&](int) -> const Eigen::VectorXd& { return u; });
-    log.qdd_true.row(k) = rs.to_model(plant.qdd()).transpose();
-    const std::string why = sim::divergence(plant, rs.model_from_joint, opt.balance_loss_limit);
-    if (!why.empty()) {
-      log.failed = true;
-      log.fail_time = (k + 1) * rs.T;
-      log.fail_reason = why;
-      break;
-    }
-  }
-  return log;
-}
-
-}  // namespace
-
 gp::GpModel mask_inputs(const gp::GpModel& model, const std::vector<int>& inputs) {
   gp::GpModelMeta meta = model.meta();
   std::vector<gp::GpChannel> channels = model.channels();
@@ -323,7 +283,10 @@ RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double
   opt.stop_on_failure = true;
   sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo_root);
   sim::SensorModel sensors(cfg.plant.sensors);
-  if (x.mode == "open_loop") return run_open_loop(plant, sensors, opt, cfg.run().input_limits);
+  if (x.mode == "open_loop") {
+    sim::MujocoRobot robot(plant, sensors);
+    return run_open_loop(robot, cfg.run().input_limits, opt);
+  }
 
   // closed_loop: the stabilizer's controller on this experiment's plant and sensors
   const std::string stab_path = resolve_data_path(repo_root, x.stabilizer);

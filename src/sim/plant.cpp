@@ -53,7 +53,7 @@ void MujocoPlant::reset(const Eigen::VectorXd& q0) {
   mj_forward(model_.get(), data_.get());
 }
 
-void MujocoPlant::set_input(const Eigen::VectorXd& u) {
+void MujocoPlant::set_input(const Eigen::Ref<const Eigen::VectorXd>& u) noexcept {
   for (int i = 0; i < num_inputs(); ++i) data_->ctrl[actuator_[i]] = u[i];
 }
 
@@ -62,19 +62,40 @@ void MujocoPlant::step(int substeps) {
 }
 
 Eigen::VectorXd MujocoPlant::q() const {
-  Eigen::VectorXd v(dof());
-  for (int i = 0; i < dof(); ++i) v[i] = data_->qpos[qpos_adr_[i]];
+  Eigen::VectorXd v;
+  q(v);
   return v;
 }
 Eigen::VectorXd MujocoPlant::qd() const {
-  Eigen::VectorXd v(dof());
-  for (int i = 0; i < dof(); ++i) v[i] = data_->qvel[dof_adr_[i]];
+  Eigen::VectorXd v;
+  qd(v);
   return v;
 }
 Eigen::VectorXd MujocoPlant::qdd() const {
-  Eigen::VectorXd v(dof());
-  for (int i = 0; i < dof(); ++i) v[i] = data_->qacc[dof_adr_[i]];
+  Eigen::VectorXd v;
+  qdd(v);
   return v;
+}
+void MujocoPlant::q(Eigen::VectorXd& v) const {
+  v.resize(dof());
+  for (int i = 0; i < dof(); ++i) v[i] = data_->qpos[qpos_adr_[i]];
+}
+void MujocoPlant::qd(Eigen::VectorXd& v) const {
+  v.resize(dof());
+  for (int i = 0; i < dof(); ++i) v[i] = data_->qvel[dof_adr_[i]];
+}
+void MujocoPlant::qdd(Eigen::VectorXd& v) const {
+  v.resize(dof());
+  for (int i = 0; i < dof(); ++i) v[i] = data_->qacc[dof_adr_[i]];
+}
+
+int substeps_per_period(const MujocoPlant& plant, double rate_hz, const std::string& who) {
+  const double T = 1.0 / rate_hz;
+  const int substeps = static_cast<int>(std::lround(T / plant.timestep()));
+  if (substeps < 1 || std::abs(substeps * plant.timestep() - T) > 1e-9)
+    throw Error(who + ": the control period " + std::to_string(T) + " s is not a multiple of the MJCF timestep " +
+                std::to_string(plant.timestep()) + " s");
+  return substeps;
 }
 
 std::string divergence(const MujocoPlant& plant, const Eigen::MatrixXd& model_from_joint, double balance_limit) {

@@ -2,7 +2,8 @@
 # programs' linked libraries and symbols (test/walls/walls_test.py).
 if(PEIC_BUILD_APPS)
   foreach(t test_core_includes_neither_mujoco_nor_lcm test_sim_never_includes_control
-            test_controller_program_has_no_mujoco test_plant_program_never_includes_the_controller)
+            test_controller_program_has_no_mujoco test_plant_program_never_includes_the_controller
+            test_device_driver_has_neither_mujoco_nor_the_controller)
     add_test(NAME walls.${t}
       COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/walls/walls_test.py
               --build ${PROJECT_BINARY_DIR} --source ${PROJECT_SOURCE_DIR} Walls.${t})

@@ -7,6 +7,9 @@
   links no MuJoCo library and no MuJoCo symbol.
 * The plant program includes nothing of control/, experiment/ or Ceres, links no
   Ceres library and carries no controller code.
+* The device driver (examples/device_driver) includes nothing of MuJoCo, sim/,
+  control/, experiment/ or Ceres, and links neither MuJoCo nor Ceres: a robot's
+  driver is peic's core and LCM alone.
 
 Include closures come from the compiler itself (-M with each file's own flags
 from compile_commands.json), so headers reached through other headers count.
@@ -110,26 +113,43 @@ class Walls(unittest.TestCase):
         self.check_units(sources("src/sim", "src/render"), headers("sim", "render"), [CONTROL, EXPERIMENT],
                          "sim/ and render/")
 
-    def test_controller_program_has_no_mujoco(self):
-        src = os.path.realpath(os.path.join(ARGS.source, "apps", "peic_controller.cpp"))
-        self.check_units({src: compile_commands()[src]}, [], [MUJOCO, EXPERIMENT], "peic_controller")
-        exe = os.path.join(ARGS.build, "apps", "peic_controller")
+    def program_sources(self, *paths):
+        """The compile commands of a program's own sources (files, or every .cpp of a directory)."""
+        cc = compile_commands()
+        out = {}
+        for p in paths:
+            full = os.path.realpath(os.path.join(ARGS.source, p))
+            if os.path.isdir(full):
+                out.update({f: e for f, e in cc.items() if f.startswith(full + os.sep)})
+            else:
+                out[full] = cc[full]
+        return out
+
+    def check_program(self, exe_name, sources, rules, forbidden_libs, forbidden_symbols):
+        self.check_units(sources, [], rules, exe_name)
+        exe = os.path.join(ARGS.build, "apps", exe_name)
         libs = subprocess.run(["ldd", exe], capture_output=True, text=True, check=True).stdout
-        self.assertNotIn("libmujoco", libs, f"ldd {exe}:\n{libs}")
+        for lib in forbidden_libs:
+            self.assertNotIn(lib, libs, f"ldd {exe}:\n{libs}")
         syms = subprocess.run(["nm", "-C", exe], capture_output=True, text=True, check=True).stdout
-        mj = sorted({l.split()[-1] for l in syms.splitlines() if re.search(r"\bmj_\w+", l)})
-        self.assertEqual(mj, [], f"{exe} refers to MuJoCo functions")
+        for what, pattern in forbidden_symbols:
+            bad = sorted({l for l in syms.splitlines() if re.search(pattern, l)})
+            self.assertEqual(bad, [], f"{exe} carries {what}:\n" + "\n".join(bad[:20]))
+
+    def test_controller_program_has_no_mujoco(self):
+        self.check_program("peic_controller", self.program_sources("apps/peic_controller.cpp", "apps/controller"),
+                           [MUJOCO, EXPERIMENT], ["libmujoco"], [("MuJoCo functions", r"\bmj_\w+")])
 
     def test_plant_program_never_includes_the_controller(self):
-        src = os.path.realpath(os.path.join(ARGS.source, "apps", "peic_plant.cpp"))
-        self.check_units({src: compile_commands()[src]}, [], [CONTROL, EXPERIMENT, CERES], "peic_plant")
-        exe = os.path.join(ARGS.build, "apps", "peic_plant")
-        libs = subprocess.run(["ldd", exe], capture_output=True, text=True, check=True).stdout
-        self.assertNotIn("libceres", libs, f"ldd {exe}:\n{libs}")
-        syms = subprocess.run(["nm", "-C", exe], capture_output=True, text=True, check=True).stdout
-        ctl = sorted({l for l in syms.splitlines() if "peic::control::" in l})
-        self.assertEqual(ctl, [], f"{exe} carries controller code:\n" + "\n".join(ctl[:20]))
+        self.check_program("peic_plant", self.program_sources("apps/peic_plant.cpp", "apps/plant"),
+                           [CONTROL, EXPERIMENT, CERES], ["libceres"], [("controller code", r"peic::control::")])
 
+    def test_device_driver_has_neither_mujoco_nor_the_controller(self):
+        self.check_program("peic_device_driver",
+                           self.program_sources("examples/device_driver/driver.cpp",
+                                                "examples/device_driver/serial_protocol.cpp"),
+                           [MUJOCO, CONTROL, EXPERIMENT, CERES], ["libmujoco", "libceres"],
+                           [("MuJoCo functions", r"\bmj_\w+"), ("controller code", r"peic::control::")])
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -1,8 +1,10 @@
-// The in-process closed loop (issue "Control", item 7): a MuJoCo plant
-// stepped in lockstep with a controller at the control rate, physics at the
-// MJCF timestep (rate/timestep substeps), zero-order hold on the input, the
-// sensor model in between. The controller sees only SensorModel output; the
-// log also keeps the true state, for evaluation only.
+// The in-process closed loop: a plant (peic::Plant, core/plant.hpp; MuJoCo
+// behind sim::MujocoRobot, or a plant of one's own) stepped in lockstep with a
+// controller at the control rate, physics at the plant's own step
+// (rate/timestep substeps), zero-order hold on the input, the plant's sensors
+// in between. The controller sees only what Plant::read gives; the log also
+// keeps the true state, for evaluation only. The learning pipeline's open-loop
+// excitation is the same loop without a controller.
 //
 // Lives outside sim/ (which never includes control/) and outside the core
 // (which never includes MuJoCo): target peic_experiment_lib.
@@ -16,6 +18,7 @@
 
 #include "peic/control/controller.hpp"
 #include "peic/control/controller_stack.hpp"
+#include "peic/core/plant.hpp"
 #include "peic/experiment/config.hpp"
 #include "peic/sim/plant.hpp"
 #include "peic/sim/sensors.hpp"
@@ -70,19 +73,14 @@ struct RunLog {
   long bem_failures = 0, bem_timeouts = 0, saturations = 0;
 };
 
-/// Physics substeps per control period; throws peic::Error (naming `who`)
-/// unless the period is a whole multiple of the MJCF timestep.
-int substeps_per_period(const sim::MujocoPlant& plant, double rate_hz, const std::string& who);
 /// An empty log for K steps of n actuated and m unactuated coordinates.
 RunLog make_run_log(int n, int m, int K);
 
-/// What a run of `plant` and `sensors` under `opt` needs, checked (throws
-/// peic::Error naming `who`): sizes, steps, substeps per period, the map
-/// q = J^-1 theta, the input latency and the outages. start() resets the plant
-/// to q0 at rest and the sensors.
+/// What a run of `plant` under `opt` needs, checked (throws peic::Error naming
+/// `who`): sizes, steps, substeps per period, the map q = J^-1 theta, the input
+/// latency and the outages. start() resets the plant to q0 at rest (and its sensors).
 struct RunSetup {
-  RunSetup(const sim::MujocoPlant& plant, const sim::SensorModel& sensors, const RunOptions& opt,
-           const std::string& who);
+  RunSetup(const Plant& plant, const RunOptions& opt, const std::string& who);
   int N, n, m, K, substeps;
   double T;  ///< control period
   bool mapped;
@@ -97,15 +95,20 @@ struct RunSetup {
   std::vector<OutageWindow> outage_windows;
   /// At period k: 0 no outage, 1 the plant holds the last input, 2 it applies zero.
   int outage_at(int k) const;
-  void start(sim::MujocoPlant& plant, sim::SensorModel& sensors, const RunOptions& opt) const;
+  void start(Plant& plant, const RunOptions& opt) const;
 };
 
-/// Runs the loop; the plant is reset to q0 at rest. The sensor model works on
+/// Runs the loop; the plant is reset to q0 at rest. The plant's sensors work on
 /// the joints (quantization of joint angles), the controller gets q = J^-1
 /// theta_meas, qd = J^-1 thetad_meas; u goes unchanged to the actuated joints.
-/// The balance check is on |q_u|, the joint-range check on the joints.
+/// The end of a run is Plant::failure (balance on |q_u|, the plant's own limits).
+RunLog run_closed_loop(Plant& plant, control::BalanceController& controller, const RunOptions& opt);
+/// The same on MuJoCo (sim::MujocoRobot of plant and sensors).
 RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
                        const RunOptions& opt);
+/// The loop without a controller: u = opt.excitation alone, clamped to u_max (n entries);
+/// it ends at the first failure. The learning pipeline's open-loop excitation.
+RunLog run_open_loop(Plant& plant, const std::vector<double>& u_max, const RunOptions& opt);
 
 /// Mean and standard deviation of |e| per coordinate from t_from on:
 /// e_a = q_a - q_a^d (true angles), e_u = q_u - qhat_u^e (true angle vs the

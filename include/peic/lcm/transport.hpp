@@ -127,6 +127,19 @@ class Node {
   std::atomic<bool> running_{false};
 };
 
+/// Stops a node's receive thread when it goes out of scope (declared after the listeners,
+/// it runs before they are destroyed, also when an exception unwinds).
+class StopGuard {
+ public:
+  explicit StopGuard(Node& node) noexcept : node_(node) {}
+  ~StopGuard() { node_.stop(); }
+  StopGuard(const StopGuard&) = delete;
+  StopGuard& operator=(const StopGuard&) = delete;
+
+ private:
+  Node& node_;
+};
+
 /// Subscribes to robot states; keeps only the newest. A listener must outlive
 /// its node's receive thread (call Node::stop() first, or destroy the node first).
 class StateListener {

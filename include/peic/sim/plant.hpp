@@ -36,13 +36,17 @@ class MujocoPlant {
   /// Rest at q0 (model order), time 0, zero input.
   void reset(const Eigen::VectorXd& q0);
   /// Hold u (model units) until the next call.
-  void set_input(const Eigen::VectorXd& u);
+  void set_input(const Eigen::Ref<const Eigen::VectorXd>& u) noexcept;
   /// Advance `substeps` physics steps (mj_step, the MJCF integrator).
   void step(int substeps);
 
   Eigen::VectorXd q() const;    ///< true angles (evaluation / sensors only)
   Eigen::VectorXd qd() const;   ///< true velocities (evaluation only)
   Eigen::VectorXd qdd() const;  ///< true accelerations of the last step (evaluation only)
+  /// The same into out (sized dof(); no allocation once it is).
+  void q(Eigen::VectorXd& out) const;
+  void qd(Eigen::VectorXd& out) const;
+  void qdd(Eigen::VectorXd& out) const;
 
   const mjModel& mj_model() const { return *model_; }
 
@@ -65,6 +69,10 @@ void step_period(MujocoPlant& plant, int substeps, InputAt&& input_at) {
     plant.step(1);
   }
 }
+
+/// Physics substeps per control period; throws peic::Error (naming `who`) unless the period
+/// is a whole multiple of the MJCF timestep.
+int substeps_per_period(const MujocoPlant& plant, double rate_hz, const std::string& who);
 
 /// Why the plant's true state ends a run, or "" when it does not: a non-finite
 /// state; |q_u| > balance_limit for an unactuated model coordinate (q = J^-1 theta,
