@@ -54,7 +54,18 @@ endif()
 # experiment file, the real-time helpers (rt/). Both processes of a run link it
 # (Eigen, yaml-cpp and threads only; no Ceres, no MuJoCo, no LCM). ----
 file(GLOB PEIC_BASE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/rt/*.cpp)
-add_library(peic_core STATIC ${PEIC_BASE_SOURCES})
+# peic::version() and peic::source_revision(): a generated source (no compile definition
+# reaches a consumer), rewritten on every build only when the revision changed.
+set(PEIC_VERSION_SOURCE ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
+add_custom_target(peic_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DPEIC_VERSION=${PROJECT_VERSION}
+          -DIN=${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.cpp.in -DOUT=${PEIC_VERSION_SOURCE}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/peic_revision.cmake
+  BYPRODUCTS ${PEIC_VERSION_SOURCE}
+  COMMENT "peic: source revision"
+  VERBATIM)
+add_library(peic_core STATIC ${PEIC_BASE_SOURCES} ${PEIC_VERSION_SOURCE})
+add_dependencies(peic_core peic_revision)
 add_library(peic::core ALIAS peic_core)
 set_target_properties(peic_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
 target_include_directories(peic_core PUBLIC
@@ -62,7 +73,6 @@ target_include_directories(peic_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(peic_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE yaml-cpp)
-target_compile_definitions(peic_core PUBLIC PEIC_VERSION="${PROJECT_VERSION}")
 
 # ---- core library peic::peic: gp/, dynamics/, control/, rt/ (no MuJoCo, no LCM) ----
 file(GLOB PEIC_CORE_SOURCES CONFIGURE_DEPENDS
@@ -127,9 +137,10 @@ if(PEIC_BUILD_APPS)
 
   # ---- peic::lcm: LCM glue (message conversion, transport) ----
   peic_part(peic_lcm lcm lcm)
-  target_link_libraries(peic_lcm PUBLIC peic_lcm_types PkgConfig::LCM Eigen3::Eigen)
+  target_link_libraries(peic_lcm PUBLIC peic_core peic_lcm_types PkgConfig::LCM Eigen3::Eigen)
 
   add_subdirectory(apps)
+  add_subdirectory(examples/device_driver)
   if(PEIC_BUILD_PYTHON)
     add_subdirectory(python)
   endif()
@@ -148,21 +159,37 @@ if(PEIC_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
 
-# ---- install: headers, library, generated LCM headers, apps, models, configs, peicConfig.cmake ----
+# ---- install: headers, libraries, generated LCM headers, models, configs, the CMake
+# package (one export set per component, cmake/peicConfig.cmake.in) and peic.pc ----
 include(CMakePackageConfigHelpers)
 install(DIRECTORY include/peic DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS peic_core peic EXPORT peicTargets
+# component core: peic::core, peic::peic (Eigen, Ceres, urdfdom, yaml-cpp)
+install(TARGETS peic_core peic EXPORT peicCoreTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS peic_lcm_types EXPORT peicTargets)
+set(PEIC_COMPONENTS core lcm)
 if(PEIC_BUILD_APPS)
-  install(TARGETS peic_sim peic_render peic_lcm peic_experiment_lib EXPORT peicTargets
+  # component lcm: peic::lcm_types, peic::lcm (LCM); sim: peic::sim (MuJoCo); render:
+  # peic::render (MuJoCo, EGL); experiment: peic::experiment (core and sim)
+  install(TARGETS peic_lcm_types peic_lcm EXPORT peicLcmTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(TARGETS peic_sim EXPORT peicSimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(TARGETS peic_render EXPORT peicRenderTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(TARGETS peic_experiment_lib EXPORT peicExperimentTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  list(APPEND PEIC_COMPONENTS sim render experiment)
+else()
+  install(TARGETS peic_lcm_types EXPORT peicLcmTargets)
 endif()
+foreach(_c ${PEIC_COMPONENTS})
+  string(SUBSTRING ${_c} 0 1 _first)
+  string(TOUPPER ${_first} _first)
+  string(SUBSTRING ${_c} 1 -1 _rest)
+  set(_C ${_first}${_rest})
+  install(EXPORT peic${_C}Targets NAMESPACE peic:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)
+endforeach()
 install(DIRECTORY models configs DESTINATION ${CMAKE_INSTALL_DATADIR}/peic)
 # The Python module peic.launch (starts and tears down a run's processes; peic_experiment uses it).
 install(DIRECTORY python/peic DESTINATION lib/python3/dist-packages
   PATTERN __pycache__ EXCLUDE)
-install(EXPORT peicTargets NAMESPACE peic:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)
 configure_package_config_file(cmake/peicConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/peicConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)
@@ -170,3 +197,8 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/peicConfigVersion.c
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/peicConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/peicConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peic)
+# pkg-config: the core (peic::peic and peic::core), relocatable (the prefix from the file's place)
+file(RELATIVE_PATH PEIC_PC_PREFIX_FROM_PCFILEDIR /${CMAKE_INSTALL_LIBDIR}/pkgconfig /)
+string(REGEX REPLACE "/$" "" PEIC_PC_PREFIX_FROM_PCFILEDIR "${PEIC_PC_PREFIX_FROM_PCFILEDIR}")
+configure_file(cmake/peic.pc.in ${CMAKE_CURRENT_BINARY_DIR}/peic.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/peic.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -11,6 +11,8 @@
 #include <memory>
 #include <sstream>
 
+#include "peic/core/version.hpp"
+
 namespace peic::cli {
 
 namespace {
@@ -142,13 +144,21 @@ App::App(const std::string& name, const std::string& usage, const std::string& f
   fmt->column_width(28);
   formatter(fmt);
   set_help_flag("-h,--help", "this text");
+  set_version_flag("--version", version_line(name), "the program's name, peic's version and source revision");
   this->footer(footer);
+}
+
+std::string version_line(const std::string& program) {
+  return program + " (peic " + peic::version() + ", source " + peic::source_revision() + ")";
 }
 
 void App::parse_or_exit(int argc, char** argv) {
   refuse_repeats(*this);
   try {
     parse(argc, argv);
+  } catch (const CLI::CallForVersion& e) {  // --version
+    std::cout << e.what() << "\n";
+    std::exit(0);
   } catch (const CLI::Success&) {  // --help
     std::cout << help();
     std::exit(0);

@@ -1,5 +1,6 @@
 // The programs' command lines (CLI11) with the project's conventions: -h/--help
 // prints the usage text, the options and the exit statuses on stdout (exit 0);
+// --version one line: the program, peic's version and source revision (exit 0);
 // a usage error is one line `PROG: what (see --help)` on stderr (exit 2); an
 // option that takes one value may be given once.
 #pragma once
@@ -23,6 +24,9 @@ class App : public CLI::App {
   /// A usage error found after parsing: `PROG: what (see --help)` on stderr, exit 2.
   [[noreturn]] void fail(const std::string& what) const;
 };
+
+/// "PROGRAM (peic VERSION, source REVISION)", what --version prints.
+std::string version_line(const std::string& program);
 
 /// Sets MultiOptionPolicy::Throw on every option of app (and its subcommands) that takes one
 /// value: given twice, it is a usage error. parse_or_exit calls it.

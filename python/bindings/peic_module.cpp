@@ -22,6 +22,7 @@
 #include "peic/core/error.hpp"
 #include "peic/core/robot.hpp"
 #include "peic/core/run_settings.hpp"
+#include "peic/core/version.hpp"
 #include "peic/dynamics/nominal_models.hpp"
 #include "peic/dynamics/physical_model.hpp"
 #include "peic/experiment/closed_loop.hpp"
@@ -291,7 +292,7 @@ gp::GpModel learn(const std::string& config, const std::string& out, std::uint64
 
 PYBIND11_MODULE(_peic, m) {
   m.doc() = "peic: GP-enhanced EIC/PEIC control of underactuated balance robots (Han & Yi)";
-  m.attr("__version__") = PEIC_VERSION;
+  m.attr("__version__") = peic::version();
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
   static py::exception<FileError> file_error(m, "FileError", error.ptr());
   py::register_exception_translator([](std::exception_ptr p) {

@@ -1,17 +1,47 @@
-# A firmware-like binary outside the peic tree: links the core alone.
+# A firmware-like project outside the peic tree: links the core alone, or (with
+# PEIC_CONSUMER_COMPONENTS) every component, and compiles every public header of each.
 cmake_minimum_required(VERSION 3.22)
 project(peic_firmware_demo LANGUAGES CXX)
-find_package(peic 0.1 REQUIRED)
+set(PEIC_CONSUMER_COMPONENTS "core" CACHE STRING "the peic components to find")
+option(PEIC_CONSUMER_EXPECT_HIDDEN "fail unless MuJoCo, EGL and LCM are out of this project's reach" OFF)
+find_package(peic 0.1 REQUIRED COMPONENTS ${PEIC_CONSUMER_COMPONENTS})
 add_executable(firmware_demo firmware_demo.cpp)
 target_link_libraries(firmware_demo PRIVATE peic::peic)
-# The same with peic's loop and supervisor and I/O of its own.
+# The same with peic's loop owning timing and reactions, and I/O of its own.
 add_executable(loop_demo loop_demo.cpp)
 target_link_libraries(loop_demo PRIVATE peic::peic)
 
+if(PEIC_CONSUMER_EXPECT_HIDDEN)
+  # The test hid the simulator's and LCM's packages: that they cannot be found here is what
+  # makes the core's build above a proof that it needs neither.
+  find_package(mujoco QUIET)
+  find_package(OpenGL QUIET COMPONENTS EGL)
+  find_package(PkgConfig QUIET)
+  if(PKG_CONFIG_FOUND)
+    pkg_check_modules(HIDDEN_LCM QUIET lcm)
+    pkg_check_modules(HIDDEN_EGL QUIET egl)
+  endif()
+  if(mujoco_FOUND OR OpenGL_EGL_FOUND OR HIDDEN_LCM_FOUND OR HIDDEN_EGL_FOUND)
+    message(FATAL_ERROR "not hidden: mujoco ${mujoco_FOUND}, EGL ${OpenGL_EGL_FOUND}, lcm ${HIDDEN_LCM_FOUND}")
+  endif()
+  foreach(_t peic::sim peic::render peic::lcm peic::lcm_types peic::experiment)
+    if(TARGET ${_t})
+      message(FATAL_ERROR "${_t} is defined though only ${PEIC_CONSUMER_COMPONENTS} was asked for")
+    endif()
+  endforeach()
+endif()
+# peic's version reaches a consumer as a function, never as a compile definition.
+foreach(_t peic::core peic::peic)
+  get_target_property(_defs ${_t} INTERFACE_COMPILE_DEFINITIONS)
+  if(_defs MATCHES "PEIC_VERSION")
+    message(FATAL_ERROR "${_t} leaks a compile definition into its consumers: ${_defs}")
+  endif()
+endforeach()
+
 # Every installed public header compiles in an outside project with the target that owns
 # it (core/ and rt/: peic::core; gp/, dynamics/, control/: peic::peic; sim/: peic::sim; render/: peic::render; lcm/: peic::lcm; experiment/: peic::experiment;
-# the generated LCM types: peic::lcm_types): one translation unit per target includes all
-# of that target's headers, so the package is complete.
+# the generated LCM types: peic::lcm_types): one translation unit per target found includes
+# all of that target's headers, so the package is complete.
 file(GLOB_RECURSE _peic_headers RELATIVE ${peic_INCLUDE_DIR} ${peic_INCLUDE_DIR}/peic/*.hpp)
 if(NOT _peic_headers)
   message(FATAL_ERROR "no headers under ${peic_INCLUDE_DIR}/peic")
@@ -31,6 +61,9 @@ foreach(_h ${_peic_headers})
     set(_target peic::peic)
     set(_include ${_h})
   endif()
+  if(NOT TARGET ${_target})
+    continue()
+  endif()
   string(MAKE_C_IDENTIFIER "${_target}" _tid)
   string(APPEND _text_${_tid} "#include <${_include}>\n")
   list(APPEND _targets ${_target})
@@ -44,3 +77,4 @@ foreach(_target ${_targets})
   add_library(headers_${_tid} OBJECT ${_src})
   target_link_libraries(headers_${_tid} PRIVATE ${_target})
 endforeach()
+message(STATUS "peic components ${PEIC_CONSUMER_COMPONENTS}: the headers of ${_targets}")

@@ -11,6 +11,10 @@
 #include <cmath>
 #include <cstdio>
 
+#ifdef PEIC_VERSION
+#error "peic's build leaked its PEIC_VERSION definition into this consumer"
+#endif
+
 int main() {
   using namespace peic;
   const NominalFurutaN1 nominal;
@@ -45,7 +49,7 @@ int main() {
     if (!std::isfinite(cmd.u[0])) return 1;
     u_abs_max = std::max(u_abs_max, std::abs(cmd.u[0]));
   }
-  std::printf("peic %s: 400 EIC steps on %s, max |u| %.3f V, step p50 %.1f us\n", version(), nominal.name().c_str(),
-              u_abs_max, step_us.percentile(0.5));
+  std::printf("peic %s (source %s): 400 EIC steps on %s, max |u| %.3f V, step p50 %.1f us\n", version(),
+              source_revision(), nominal.name().c_str(), u_abs_max, step_us.percentile(0.5));
   return u_abs_max > 0.0 && u_abs_max <= 10.0 ? 0 : 1;
 }
