@@ -6,6 +6,9 @@ set(_peic_cli_tests
   Usage.test_unknown_option_is_refused
   Usage.test_help_exits_0_on_stdout
   Usage.test_excluded_and_checked_values_are_usage_errors
+  Usage.test_version_names_the_program_peic_and_its_source_revision
+  Deployment.test_the_sections_are_the_settings_and_a_flag_overrides_them
+  Deployment.test_a_bad_section_is_refused_with_the_key_named
   Json.test_quote_and_backslash_in_the_config_name_round_trip
   Json.test_no_state_gives_strict_json_with_nulls
   Json.test_fault_proxy_ready_file_and_summary

@@ -140,7 +140,24 @@ def programs(tmp):
         "peic_replay": ([tmp], "--fps", "10"),
         "peic_lcm_fault_proxy": (["--plant-url", "udpm://239.255.76.67:7601?ttl=0",
                                   "--controller-url", "udpm://239.255.76.67:7602?ttl=0"], "--drop", "0.1"),
+        "peic_device_driver": (["--config", cfg, "--port", "/dev/null"], "--duration", "1"),
+        "peic_simulated_device": (["--config", cfg, "--port-file", os.path.join(tmp, "port")], "--duration", "1"),
     }
+
+
+VERSION_LINE = re.compile(r"^(\S+) \(peic (\d+\.\d+\.\d+), source (\S+)\)$")
+
+
+def version_of(name):
+    """(version, revision) from NAME --version, checked against the line's form."""
+    argv = (["/usr/bin/python3", os.path.join(ARGS.repo, "apps", "peic_experiment")] if name == "peic_experiment"
+            else [tool(name)])
+    env = dict(os.environ, PEIC_BIN_DIR=ARGS.bin)
+    r = subprocess.run(argv + ["--version"], capture_output=True, text=True, timeout=30, env=env)
+    assert r.returncode == 0 and r.stderr == "", f"{name} --version: {r.returncode} {r.stderr}"
+    m = VERSION_LINE.match(r.stdout.strip())
+    assert m and m.group(1) == name, f"{name} --version: {r.stdout!r}"
+    return m.group(2), m.group(3)
 
 
 class Usage(unittest.TestCase):
@@ -178,8 +195,16 @@ class Usage(unittest.TestCase):
                     self.assertEqual(r.stderr, "")
                     self.assertIn("sage", r.stdout)
                     self.assertIn("xit status", r.stdout)
-                    if name in ("peic_plant", "peic_controller", "peic_lcm_fault_proxy"):
+                    if name in ("peic_plant", "peic_controller", "peic_lcm_fault_proxy", "peic_device_driver",
+                                "peic_simulated_device"):
                         self.assertIn("--ready-file", r.stdout)
+
+    def test_version_names_the_program_peic_and_its_source_revision(self):
+        """Every program, peic_experiment too: one line on stdout, exit 0; all of one build alike."""
+        with tempfile.TemporaryDirectory() as tmp:
+            seen = {name: version_of(name) for name in list(programs(tmp)) + ["peic_experiment"]}
+        print(f"--version: {seen['peic_controller']}")
+        self.assertEqual(len(set(seen.values())), 1, seen)
 
     def test_excluded_and_checked_values_are_usage_errors(self):
         cfg = config("furuta_eic_physical.yaml")
@@ -195,7 +220,12 @@ class Usage(unittest.TestCase):
                  "--max-validation-error: expected one value or 2"),
                 ("peic_learn", ["--config", cfg, "--fit-attempts", "0"], "--fit-attempts"),
                 ("peic_lcm_fault_proxy", ["--plant-url", "a", "--controller-url", "b", "--drop", "1.5"], "--drop"),
-                ("peic_closed_loop", [cfg, "--stall", "1,x,2"], "--stall expects T,HOLD,ZERO")):
+                ("peic_closed_loop", [cfg, "--stall", "1,x,2"], "--stall expects T,HOLD,ZERO"),
+                ("peic_device_driver", ["--config", cfg, "--port", "/dev/null", "--counts-per-rev", "4096"],
+                 "--counts-per-rev: expected 2 entries"),
+                ("peic_device_driver", ["--config", cfg, "--port", "/dev/null", "--missing-readings", "0"],
+                 "--missing-readings"),
+                ("peic_simulated_device", ["--config", cfg, "--port-file", "p", "--silent-for", "-1"], "--silent-for")):
             with self.subTest(program=name, args=args):
                 self.assertIn(expect, self.run_usage(name, args))
 
@@ -272,6 +302,11 @@ class Json(unittest.TestCase):
             self.assertEqual(s["round_trip_us"]["count"], 0)
             self.assertIsNone(s["round_trip_us"]["p50"])
             self.assertEqual(s["exit_code"], 3)
+            # every summary says which peic wrote it, as --version does
+            version, revision = version_of("peic_controller")
+            for j in (c, s):
+                self.assertEqual(list(j)[0], "peic")
+                self.assertEqual(j["peic"], {"version": version, "revision": revision})
 
     def test_fault_proxy_ready_file_and_summary(self):
         with tempfile.TemporaryDirectory() as tmp:
@@ -289,6 +324,78 @@ class Json(unittest.TestCase):
             s = read_strict(summary)
             self.assertEqual(s["state"]["channel"], "PEIC_STATE")
             self.assertEqual(s["command"]["received"], 0)
+
+
+class Deployment(unittest.TestCase):
+    """An experiment file's safety: and realtime: sections give what the flags give; a flag
+    overrides the file; a bad section is refused, the key named, before anything runs."""
+
+    def with_sections(self, tmp, text, name="deploy.yaml"):
+        path = os.path.join(tmp, name)
+        with open(config("furuta_eic_physical.yaml")) as f, open(path, "w") as g:
+            g.write(f.read().replace("models/", os.path.join(ARGS.repo, "models") + "/") + text)
+        return path
+
+    def controller(self, tmp, cfg, *flags):
+        results = os.path.join(tmp, "ctl.json")
+        r = subprocess.run([tool("peic_controller"), "--config", cfg, "--lcm-url", lcm_url(free_port()),
+                            "--results", results] + list(flags), capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 3, r.stderr)  # no plant: no first state
+        return read_strict(results)
+
+    def test_the_sections_are_the_settings_and_a_flag_overrides_them(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = self.with_sections(tmp, "safety: {grace_s: 0.1, wait_first_s: 0.3, stale_periods: 3, velocity_limit: 50}\n"
+                                          "realtime: {trigger: clock, controller: {policy: ignore, priority: 60}}\n")
+            c = self.controller(tmp, cfg)
+            self.assertEqual(c["trigger"], "clock")
+            self.assertEqual(c["grace_s"], 0.1)
+            self.assertEqual(c["stale_ms"], 7.5)  # 3 periods at 400 Hz
+            self.assertEqual(c["safety"], {"stale_ms": 7.5, "grace_s": 0.1, "wait_first_s": 0.3, "velocity_limit": 50})
+            self.assertEqual((c["realtime"]["policy"], c["realtime"]["priority"]), ("ignore", 60))
+            self.assertIn("within 0.3", c["exit_reason"])
+            c = self.controller(tmp, cfg, "--grace-s", "0.2", "--trigger", "arrival", "--stale-periods", "2",
+                                "--realtime", "ignore", "--priority", "70", "--wait-first-s", "0.2")
+            self.assertEqual((c["trigger"], c["grace_s"], c["stale_ms"]), ("arrival", 0.2, 5.0))
+            self.assertEqual((c["safety"]["wait_first_s"], c["safety"]["velocity_limit"]), (0.2, 50))
+            self.assertEqual(c["realtime"]["priority"], 70)
+            # the plant: its silence limit (lockstep) and watchdog (real time) from the file, a flag over them
+            cfg = self.with_sections(tmp, "safety: {controller_silence_s: 0.3, watchdog_ms: 30}\n"
+                                          "realtime: {stall_ms: 40, stall_policy: catch-up, plant: {policy: ignore}}\n")
+            summary = os.path.join(tmp, "plant.json")
+            for args, code, watchdog in ((["--lockstep", "--duration", "5"], 3, 1000.0),
+                                         (["--realtime", "--duration", "0.2"], 0, 30.0),
+                                         (["--realtime", "--duration", "0.2", "--watchdog-ms", "25"], 0, 25.0)):
+                r = subprocess.run([tool("peic_plant"), "--config", cfg, "--lcm-url", lcm_url(free_port()),
+                                    "--summary", summary] + args, capture_output=True, text=True, timeout=60)
+                self.assertEqual(r.returncode, code, r.stderr)
+                p = read_strict(summary)
+                self.assertEqual(p["watchdog"]["timeout_ms"], watchdog, args)
+                if "--realtime" in args:
+                    self.assertEqual(p["host_stalls"]["policy"], "catch-up")
+                    self.assertEqual(p["host_stalls"]["threshold_ms"], 40.0)
+
+    def test_a_bad_section_is_refused_with_the_key_named(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for text, key in (("safety: {grace: 1}", "safety.grace: unknown key"),
+                              ("safety: {grace_s: -1}", "safety.grace_s"),
+                              ("safety: {stale_periods: .nan}", "safety.stale_periods"),
+                              ("safety: {missing_readings: 0}", "safety.missing_readings"),
+                              ("safety: [1, 2]", "safety: expected a map"),
+                              ("realtime: {trigger: sometimes}", "realtime.trigger: expected arrival | clock | state"),
+                              ("realtime: {controller: {priority: 120}}", "realtime.controller.priority"),
+                              ("realtime: {plant: {cpu: -3}}", "realtime.plant.cpu"),
+                              ("realtime: {phase_lock_us: 5000}", "realtime.phase_lock_us"),
+                              ("realtime: {stall_policy: wait}", "realtime.stall_policy")):
+                cfg = self.with_sections(tmp, text + "\n", "bad.yaml")
+                for program, args in (("peic_controller", []), ("peic_plant", []),
+                                      ("peic_device_driver", ["--port", "/dev/null"])):
+                    with self.subTest(program=program, section=text):
+                        r = subprocess.run([tool(program), "--config", cfg, "--lcm-url", lcm_url(free_port())] + args,
+                                           capture_output=True, text=True, timeout=60)
+                        self.assertEqual(r.returncode, 1, r.stderr)
+                        self.assertIn(key, r.stderr)
+                        self.assertIn(cfg, r.stderr)
 
 
 class EndOfRun(unittest.TestCase):
