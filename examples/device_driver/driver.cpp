@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/cli.hpp"
@@ -23,6 +24,8 @@
 #include "peic/core/run_settings.hpp"
 #include "peic/lcm/links.hpp"
 #include "peic/rt/device.hpp"
+#include "peic/rt/doorbell.hpp"
+#include "peic/rt/mailbox.hpp"
 #include "peic/rt/histogram.hpp"
 #include "peic/rt/periodic_clock.hpp"
 #include "peic/rt/plant_loop.hpp"
@@ -39,18 +42,49 @@ const char* kUsage =
     "(file); a flag overrides the file.";
 const char* kFooter =
     "Exit status: 0 done, 1 setup error, 2 usage, 4 the port closed (device gone), 5 the device stayed silent\n"
-    "(safety.device_lost_s).";
+    "(safety.device_lost_s) or never answered (2 s at the start).";
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 
 /// The rig: a microcontroller on a serial port with the robot's encoders and amplifier.
+///
+/// The port's input is read by a thread of its own, never by the loop: on Linux a tty's
+/// input (a USB serial adapter's as a pseudo-terminal's) reaches its reader through the
+/// kernel's flip-buffer work, run by a kworker at normal priority, and a read() or poll() of
+/// the tty waits for that work (n_tty's tty_buffer_flush_work). Under CPU contention a
+/// SCHED_FIFO loop reading the port itself was held up to 138 ms behind that kworker
+/// (measured, two busy loops beside). The receive thread takes that wait; the loop waits on
+/// a doorbell until its deadline and stays on its schedule: a late reading is a missed one.
 class SerialRobot final : public peic::rt::Device {
  public:
   /// resolution: metres or radians per encoder count, per joint.
   SerialRobot(const std::string& port, int inputs, std::vector<double> resolution, int writes_per_period)
       : port_(port), inputs_(inputs), resolution_(std::move(resolution)), writes_per_period_(writes_per_period) {
     last_u_.setConstant(inputs, std::nan(""));
+  }
+  ~SerialRobot() override { stop(); }
+  /// Starts the receive thread (after configure_realtime: it inherits the loop's SCHED_FIFO).
+  void start() {
+    running_ = true;
+    receiver_ = std::thread([this] { receive(); });
+  }
+  void stop() {
+    running_ = false;
+    if (receiver_.joinable()) receiver_.join();
+  }
+  /// Before the loop: asks for samples until the device answers one, at most timeout_ns; false
+  /// if it never does (a wrong port, a device not powered). Its answer is not a reading.
+  bool connect(std::int64_t timeout_ns) {
+    const std::int64_t give_up = peic::rt::monotonic_ns() + timeout_ns;
+    peic::rt::DeviceReading r;
+    while (peic::rt::monotonic_ns() < give_up)
+      if (read_encoders(r, std::min(give_up, peic::rt::monotonic_ns() + 20'000'000))) {
+        counts_ = Counts{};
+        reply_us_.reset();
+        return true;
+      }
+    return false;
   }
   int num_joints() const noexcept override { return static_cast<int>(resolution_.size()); }
   int num_inputs() const noexcept override { return inputs_; }
@@ -62,6 +96,7 @@ class SerialRobot final : public peic::rt::Device {
     std::uint64_t replies = 0, late = 0, timeouts = 0, malformed = 0, write_errors = 0, amplifier_frames = 0;
   };
   const Counts& counts() const noexcept { return counts_; }
+  /// The receive thread's frame reader (read it after stop()).
   const peic::device::FrameReader& frames() const noexcept { return reader_; }
   /// From a sample request to its reply (late replies included) [us].
   const peic::rt::LatencyHistogram& reply_us() const noexcept { return reply_us_; }
@@ -73,10 +108,6 @@ class SerialRobot final : public peic::rt::Device {
   // treats it as a lost state, and a run of them as a sensor fault).
   bool read_encoders(peic::rt::DeviceReading& r, std::int64_t until_ns) noexcept {
     using namespace peic::device;
-    Frame f;
-    drain();
-    while (reader_.next(f))  // answers to earlier requests that came after their deadline
-      if (f.type == kReading) late(f.seq);
     std::uint8_t out[kMaxFrame];
     const int n = encode_frame(kSampleRequest, ++seq_, nullptr, 0, out);
     if (!port_.write(out, n)) {
@@ -84,44 +115,45 @@ class SerialRobot final : public peic::rt::Device {
       return false;
     }
     asked_ns_[seq_ % kAsked] = peic::rt::monotonic_ns();
+    Frame f;
     for (;;) {
-      while (reader_.next(f)) {
-        if (f.type != kReading) continue;
-        if (f.seq != seq_) {
-          late(f.seq);
-          continue;
-        }
-        reply_us_.record((peic::rt::monotonic_ns() - asked_ns_[seq_ % kAsked]) * 1e-3);
-        const int N = num_joints();
-        if (f.len != 2 + 8 * N || f.payload[1] != N) {
-          ++counts_.malformed;
-          return false;
-        }
-        r.status = f.payload[0];
-        r.q.resize(N);
-        r.qd.resize(N);
-        for (int i = 0; i < N; ++i) {
-          r.q[i] = get_i32(f.payload + 2 + 8 * i) * resolution_[static_cast<std::size_t>(i)];
-          r.qd[i] = get_f32(f.payload + 6 + 8 * i);
-        }
-        ++counts_.replies;
-        return true;
+      const std::uint32_t seen = arrived_.rings();  // before looking: a reply landing after this rings
+      while (replies_.read_newer(f, &reply_version_)) {
+        if (f.seq == seq_) return decode(f, r);
+        late(f.seq);  // the answer to an earlier request, after its deadline
       }
-      const int w = port_.wait_readable(until_ns);
-      if (w == 0) {
+      if (gone_ || peic::rt::monotonic_ns() >= until_ns) {
         ++counts_.timeouts;
         return false;
       }
-      if (w < 0 || !drain()) {
-        gone_ = true;
-        return false;
-      }
+      arrived_.wait(seen, until_ns);
     }
+  }
+
+  /// Encoder counts to angles, the velocity estimates as they came.
+  bool decode(const peic::device::Frame& f, peic::rt::DeviceReading& r) noexcept {
+    using namespace peic::device;
+    reply_us_.record((peic::rt::monotonic_ns() - asked_ns_[seq_ % kAsked]) * 1e-3);
+    const int N = num_joints();
+    if (f.len != 2 + 8 * N || f.payload[1] != N) {
+      ++counts_.malformed;
+      return false;
+    }
+    r.status = f.payload[0];
+    r.q.resize(N);
+    r.qd.resize(N);
+    for (int i = 0; i < N; ++i) {
+      r.q[i] = get_i32(f.payload + 2 + 8 * i) * resolution_[static_cast<std::size_t>(i)];
+      r.qd[i] = get_f32(f.payload + 6 + 8 * i);
+    }
+    ++counts_.replies;
+    return true;
   }
 
   // ---- YOUR RIG: write the amplifier ----------------------------------------------
   // u in the robot's units (here volts); sent when it changes, and once a period regardless
-  // so that the amplifier's own watchdog sees the host alive.
+  // so that the amplifier's own watchdog sees the host alive. Writing a tty does not wait for
+  // the kernel's work; a full buffer is counted.
   void write_amplifier(const peic::VecNd& u) noexcept {
     using namespace peic::device;
     if (u == last_u_ && ++writes_since_sent_ < writes_per_period_) return;
@@ -140,31 +172,47 @@ class SerialRobot final : public peic::rt::Device {
   }
   // ---------------------------------------------------------------------------------
 
-  /// A reply to an earlier request: counted, and timed if the request is still known.
-  void late(std::uint16_t seq) noexcept {
-    ++counts_.late;
-    if (static_cast<std::uint16_t>(seq_ - seq) < kAsked) reply_us_.record((peic::rt::monotonic_ns() - asked_ns_[seq % kAsked]) * 1e-3);
-  }
-
-  /// Everything the port has, into the frame reader; false: the other end is gone.
-  bool drain() noexcept {
+  /// The receive thread: the port's frames, the readings handed to the loop.
+  void receive() noexcept {
+    using namespace peic::device;
     std::uint8_t buf[512];
-    for (;;) {
-      const int n = port_.read(buf, sizeof buf);
-      if (n < 0) return false;
-      if (n == 0) return true;
-      reader_.feed(buf, n);
+    Frame f;
+    while (running_.load(std::memory_order_relaxed)) {
+      const int w = port_.wait_readable(peic::rt::monotonic_ns() + 20'000'000);
+      int got = w > 0 ? port_.read(buf, sizeof buf) : 0;
+      if (w < 0 || got < 0) {
+        gone_ = true;  // the other end closed the port
+        arrived_.ring();
+        return;
+      }
+      reader_.feed(buf, got);
+      while (reader_.next(f))
+        if (f.type == kReading) {
+          replies_.write(f);
+          arrived_.ring();
+        }
     }
   }
 
+  /// A reply to an earlier request: counted, and timed if the request is still known.
+  void late(std::uint16_t seq) noexcept {
+    ++counts_.late;
+    if (static_cast<std::uint16_t>(seq_ - seq) < kAsked)
+      reply_us_.record((peic::rt::monotonic_ns() - asked_ns_[seq % kAsked]) * 1e-3);
+  }
+
   peic::device::SerialPort port_;
-  peic::device::FrameReader reader_;
+  peic::device::FrameReader reader_;  // the receive thread's
+  peic::rt::LatestValue<peic::device::Frame> replies_;
+  peic::rt::Doorbell arrived_;
+  std::uint64_t reply_version_ = 0;
+  std::atomic<bool> running_{false}, gone_{false};
+  std::thread receiver_;
   int inputs_;
   std::vector<double> resolution_;
   int writes_per_period_, writes_since_sent_ = 0;
   peic::VecNd last_u_;
   std::uint16_t seq_ = 0;
-  bool gone_ = false;
   Counts counts_;
   static constexpr int kAsked = 64;  // request times kept (a power of two: seq wraps at 2^16)
   std::int64_t asked_ns_[kAsked] = {};
@@ -277,12 +325,18 @@ int main(int argc, char** argv) {
     const peic::rt::RealtimeStatus rs = peic::rt::configure_realtime(ro);
     std::fprintf(stderr, "peic_device_driver: %s\n", rs.message.c_str());
     if (!rs.ok) return 1;
-    node.start();  // after configure_realtime: the receive thread inherits SCHED_FIFO
+    node.start();  // after configure_realtime: the receive threads inherit SCHED_FIFO
+    robot.start();
+    if (!robot.connect(2'000'000'000)) {
+      std::fprintf(stderr, "peic_device_driver: error: no answer from a device on %s within 2 s\n", port.c_str());
+      return 5;
+    }
     std::fprintf(stderr, "peic_device_driver: %s on %s, %d joints, %.0f Hz, %lld periods\n", rd.robot.c_str(),
                  port.c_str(), N, run.rate_hz, static_cast<long long>(lo.periods));
     if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_device_driver");
 
     const peic::rt::PlantReport& report = loop.run(robot, link, g_stop);
+    robot.stop();
     const int exit_code = report.exit == peic::rt::PlantExit::kDeviceLost   ? 5
                           : report.exit == peic::rt::PlantExit::kPlantFault ? 4
                                                                             : 0;

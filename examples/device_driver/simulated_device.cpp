@@ -15,13 +15,16 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <thread>
 
 #include "common/cli.hpp"
 #include "common/summary_json.hpp"
 #include "peic/core/error.hpp"
+#include "peic/rt/mailbox.hpp"
 #include "peic/rt/periodic_clock.hpp"
 #include "peic/rt/realtime.hpp"
 #include "peic/sim/plant.hpp"
@@ -98,7 +101,9 @@ int main(int argc, char** argv) {
     peic::sim::PlantSetup cfg = peic::sim::load_plant_setup(config);
     if (!plant_model.empty()) cfg.mjcf = peic::cli::absolute(plant_model);
     peic::sim::MujocoPlant plant = peic::sim::make_plant(cfg, repo);
-    peic::sim::SensorModel sensors(cfg.sensors);
+    peic::sim::SensorOptions sensor_options = cfg.sensors;
+    sensor_options.dt = plant.timestep();  // the MCU's sensor task runs each physics step
+    peic::sim::SensorModel sensors(sensor_options);
     const peic::RobotDescription& rd = cfg.run.description;
     const int N = plant.dof(), n = plant.num_inputs();
     if (!duration_opt->count()) duration = cfg.run.duration_s;
@@ -125,31 +130,42 @@ int main(int argc, char** argv) {
     plant.reset(rd.joint_from_model * q0);
     sensors.reset(plant.q());
 
-    peic::rt::RealtimeOptions ro;
-    ro.policy = peic::rt::parse_realtime_policy(rt_policy);
-    ro.fifo_priority = cfg.run.realtime.plant.priority;
-    const peic::rt::RealtimeStatus rs = peic::rt::configure_realtime(ro);
-    std::fprintf(stderr, "peic_simulated_device: %s\n", rs.message.c_str());
-    if (!rs.ok) return 1;
-    write_text_file(port_file, slave_path + "\n");
-    if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_simulated_device");
-    std::fprintf(stderr, "peic_simulated_device: %s on %s, waiting for the host\n", rd.robot.c_str(), slave_path.c_str());
-
+    // What the two threads share: the newest sensor sample (physics -> port), the newest
+    // amplifier value (port -> physics), the robot's start.
+    struct Sample {
+      std::int32_t counts[kMaxChannels];
+      float velocity[kMaxChannels];
+    };
+    struct Amplifier {
+      double u[kMaxChannels];
+      std::int64_t receive_ns;
+    };
+    peic::rt::LatestValue<Sample> latest;
+    peic::rt::LatestValue<Amplifier> amplifier;
+    Eigen::VectorXd q, qm, qdm;
+    auto sample = [&] {  // the MCU's sensor task, each physics step
+      plant.q(q);
+      sensors.sample(q, qm, qdm);
+      Sample smp{};
+      for (int i = 0; i < N; ++i) {
+        const double res = sensors.resolution(i);
+        smp.counts[i] = static_cast<std::int32_t>(std::llround(res > 0 ? qm[i] / res : qm[i] * 1e6));
+        smp.velocity[i] = static_cast<float>(qdm[i]);
+      }
+      latest.write(smp);
+    };
+    sample();
+    std::atomic<bool> connected{false}, hung_up{false}, running{true};
+    std::atomic<std::int64_t> t0{0};
+    // the port's side (counts read after the join)
+    std::uint64_t requests = 0, replies = 0, corrupted = 0, amplifier_frames = 0;
+    std::int64_t last_reply_ns = -1, silence_begin_ns = -1;
+    double zero_after_silence_ms = -1, first_reply_after_silence_ms = -1;
     FrameReader reader;
-    Frame f;
-    std::uint8_t buf[512], out[kMaxFrame], payload[kMaxPayload];
-    Eigen::VectorXd u = Eigen::VectorXd::Zero(n), q, qm, qdm;
-    std::uint64_t requests = 0, replies = 0, corrupted = 0, amplifier_frames = 0, watchdog_trips = 0;
-    std::int64_t t0 = 0, k = 0, last_amplifier_ns = 0, last_reply_ns = -1, silence_begin_ns = -1;
-    double zero_after_silence_ms = -1, first_reply_after_silence_ms = -1, max_qu = 0, max_qu_settled = 0;
-    bool connected = false, hung_up = false, zeroed = false, diverged = false;
-    std::string diverge_reason;
-    double diverge_time = -1;
-    const auto ns_of = [](double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); };
 
     // One frame from the host: answer a sample request (unless silent), take an amplifier value.
     auto handle = [&](const Frame& fr, std::int64_t now) {
-      const double t = (now - t0) * 1e-9;
+      const double t = (now - t0.load()) * 1e-9;
       const bool silent = silent_at >= 0 && t >= silent_at && (silent_for <= 0 || t < silent_at + silent_for);
       if (fr.type == kSampleRequest) {
         ++requests;
@@ -157,14 +173,15 @@ int main(int argc, char** argv) {
           if (silence_begin_ns < 0) silence_begin_ns = now;
           return;
         }
-        plant.q(q);
-        sensors.sample(q, qm, qdm);
+        Sample smp{};
+        std::uint64_t version = 0;
+        latest.read_newer(smp, &version);
+        std::uint8_t payload[kMaxPayload], out[kMaxFrame];
         payload[0] = 0;
         payload[1] = static_cast<std::uint8_t>(N);
         for (int i = 0; i < N; ++i) {
-          const double res = sensors.resolution(i);
-          put_i32(payload + 2 + 8 * i, static_cast<std::int32_t>(std::llround(res > 0 ? qm[i] / res : qm[i] * 1e6)));
-          put_f32(payload + 6 + 8 * i, static_cast<float>(qdm[i]));
+          put_i32(payload + 2 + 8 * i, smp.counts[i]);
+          put_f32(payload + 6 + 8 * i, smp.velocity[i]);
         }
         const int len = encode_frame(kReading, fr.seq, payload, 2 + 8 * N, out);
         if (corrupt_at >= 0 && corrupted == 0 && t >= corrupt_at) {
@@ -177,52 +194,83 @@ int main(int argc, char** argv) {
         last_reply_ns = now;
       } else if (fr.type == kAmplifier && fr.len == 1 + 4 * n && fr.payload[0] == n) {
         ++amplifier_frames;
-        last_amplifier_ns = now;
+        Amplifier a{};
+        a.receive_ns = now;
         bool all_zero = true;
         for (int i = 0; i < n; ++i) {
-          u[i] = get_f32(fr.payload + 1 + 4 * i);
-          if (!std::isfinite(u[i])) u[i] = 0.0;  // never a non-finite input to the motor
-          all_zero = all_zero && u[i] == 0.0;
+          const double v = get_f32(fr.payload + 1 + 4 * i);
+          a.u[i] = std::isfinite(v) ? v : 0.0;  // never a non-finite input to the motor
+          all_zero = all_zero && a.u[i] == 0.0;
         }
+        amplifier.write(a);
         if (silence_begin_ns >= 0 && zero_after_silence_ms < 0 && all_zero)
           zero_after_silence_ms = (now - last_reply_ns) * 1e-6;
       }
     };
-    // Serves the port until the absolute time until_ns; false when the host hung up.
-    auto serve = [&](std::int64_t until_ns) {
-      for (;;) {
-        for (;;) {
-          const int got = port.read(buf, sizeof buf);
-          if (got < 0) return !connected ? true : false;  // before the host came: nobody there yet
-          if (got == 0) break;
-          reader.feed(buf, got);
+    // The port's thread: a tty's read and poll may wait for the kernel's flip-buffer work (a
+    // normal-priority kworker); the physics must not, so the port is served here.
+    auto serve = [&] {
+      std::uint8_t buf[512];
+      Frame f;
+      while (running.load()) {
+        const int w = port.wait_readable(peic::rt::monotonic_ns() + 20'000'000);
+        const int got = w > 0 ? port.read(buf, sizeof buf) : 0;
+        if ((w < 0 || got < 0) && connected.load()) {  // the host closed the port
+          hung_up = true;
+          return;
         }
+        if (got <= 0) {
+          if (w < 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));  // nobody there yet
+          continue;
+        }
+        reader.feed(buf, got);
         while (reader.next(f)) {
           const std::int64_t now = peic::rt::monotonic_ns();
-          if (!connected) {  // the host's first frame: the robot's time starts now
+          if (!connected.load()) {  // the host's first frame: the robot's time starts now
+            t0 = now;
+            Amplifier a{};
+            a.receive_ns = now;
+            amplifier.write(a);
             connected = true;
-            t0 = last_amplifier_ns = now;
             ::close(slave);
             slave = -1;
           }
           handle(f, now);
         }
-        if (g_stop) return true;
-        const int w = port.wait_readable(until_ns);
-        if (w == 0) return true;
-        if (w < 0) return !connected;
       }
     };
 
-    while (!connected && !g_stop) serve(peic::rt::monotonic_ns() + 100'000'000);
-    for (; k < steps && !g_stop; ++k) {
-      const std::int64_t target = t0 + (k + 1) * dt_ns;
-      if (!serve(target)) {
-        hung_up = true;
-        break;
-      }
+    peic::rt::RealtimeOptions ro;
+    ro.policy = peic::rt::parse_realtime_policy(rt_policy);
+    ro.fifo_priority = cfg.run.realtime.plant.priority;
+    const peic::rt::RealtimeStatus rs = peic::rt::configure_realtime(ro);
+    std::fprintf(stderr, "peic_simulated_device: %s\n", rs.message.c_str());
+    if (!rs.ok) return 1;
+    std::thread port_thread(serve);  // after configure_realtime: SCHED_FIFO too
+    write_text_file(port_file, slave_path + "\n");
+    if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_simulated_device");
+    std::fprintf(stderr, "peic_simulated_device: %s on %s, waiting for the host\n", rd.robot.c_str(), slave_path.c_str());
+
+    // The physics: one MJCF step at a time on the robot's clock, the newest amplifier value
+    // held over each (zero when none came for the amplifier's watchdog time).
+    while (!connected.load() && !g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
+    Amplifier a{};
+    std::uint64_t amp_version = 0;
+    std::uint64_t watchdog_trips = 0;
+    std::int64_t k = 0, last_amplifier_ns = t0.load();
+    double max_qu = 0, max_qu_settled = 0, diverge_time = -1;
+    bool zeroed = false, diverged = false;
+    std::string diverge_reason;
+    const auto watchdog_ns = static_cast<std::int64_t>(std::llround(amplifier_watchdog_ms * 1e6));
+    for (; k < steps && !g_stop && !hung_up.load(); ++k) {
+      const std::int64_t target = t0.load() + (k + 1) * dt_ns;
       if (peic::rt::monotonic_ns() < target) peic::rt::sleep_until_ns(target);
-      if (peic::rt::monotonic_ns() - last_amplifier_ns > ns_of(amplifier_watchdog_ms * 1e-3)) {
+      if (amplifier.read_newer(a, &amp_version)) {
+        last_amplifier_ns = a.receive_ns;
+        for (int i = 0; i < n; ++i) u[i] = a.u[i];
+      }
+      if (peic::rt::monotonic_ns() - last_amplifier_ns > watchdog_ns) {
         if (!zeroed) ++watchdog_trips;
         zeroed = true;
         u.setZero();
@@ -231,7 +279,7 @@ int main(int argc, char** argv) {
       }
       plant.set_input(u);
       plant.step(1);
-      plant.q(q);
+      sample();
       const Eigen::VectorXd qmodel = rd.model_from_joint * q;
       for (int i = n; i < N; ++i) {
         max_qu = std::max(max_qu, std::abs(qmodel[i]));
@@ -246,14 +294,17 @@ int main(int argc, char** argv) {
                        diverge_reason.c_str());
         }
       }
-      if (!plant.q().allFinite()) break;
+      if (!q.allFinite()) break;
     }
+    running = false;
+    port_thread.join();
     if (slave >= 0) ::close(slave);
+    const bool ended_by_host = hung_up.load();
     const double ran_s = k * plant.timestep();
     std::fprintf(stderr,
                  "peic_simulated_device: %.3f s of robot time%s; %llu requests, %llu replies, %llu corrupted, "
                  "%llu amplifier frames, %llu broken frames from the host\n",
-                 ran_s, hung_up ? ", until the host closed the port" : "", static_cast<unsigned long long>(requests),
+                 ran_s, ended_by_host ? ", until the host closed the port" : "", static_cast<unsigned long long>(requests),
                  static_cast<unsigned long long>(replies), static_cast<unsigned long long>(corrupted),
                  static_cast<unsigned long long>(amplifier_frames), static_cast<unsigned long long>(reader.crc_errors()));
     if (!summary.empty()) {
@@ -261,7 +312,7 @@ int main(int argc, char** argv) {
       j["robot"] = rd.robot;
       j["port"] = slave_path;
       j["duration_s"] = ran_s;
-      j["ended"] = hung_up ? "host closed the port" : g_stop ? "signal" : "duration";
+      j["ended"] = ended_by_host ? "host closed the port" : g_stop ? "signal" : "duration";
       j["diverged"] = diverged;
       j["diverge_time_s"] = diverge_time;
       j["diverge_reason"] = diverge_reason;
