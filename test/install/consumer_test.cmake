@@ -106,9 +106,13 @@ message(STATUS "every component (${components}): configured and built, every hea
 
 # ---- 4. the installed Python package: import peic from the prefix alone (not the build tree), and use it ----
 if(EXISTS ${PEIC_BINARY_DIR}/python/peic)
-  run_checked("import peic from the install tree"
-    ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/lib/python3/dist-packages
+  # execute_process directly: the Python text holds semicolons, which a function's ARGN would split
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/lib/python3/dist-packages
       /usr/bin/python3 -c "import peic, numpy; assert peic.__file__.startswith('${prefix}'), peic.__file__; \
-m = peic.nominal_model('furuta_n1', 'furuta'); print(peic.__version__, m.name, m.mass(numpy.zeros(2))[0, 0])")
+m = peic.nominal_model('furuta_n1', 'furuta'); print(peic.__version__, m.name, m.mass(numpy.zeros(2))[0, 0])"
+    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(rc OR NOT out MATCHES "furuta-n1")
+    message(FATAL_ERROR "import peic from the install tree failed (${rc}):\n${out}\n${err}")
+  endif()
   message(STATUS "import peic (installed): ${out}")
 endif()
