@@ -285,7 +285,8 @@ int main(int argc, char** argv) {
     // The receive thread starts after configure_realtime and so inherits its SCHED_FIFO
     // priority: states must not wait behind ordinary processes on their way to the loop.
     node.start();
-    std::fprintf(stderr, "peic_controller: %s, law %s, model %s, %.0f Hz, trigger %s\n", cfg.run.name.c_str(),
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_controller: %s, law %s, model %s, %.0f Hz, trigger %s\n", cfg.run.name.c_str(),
                  peic::to_string(cfg.law), stack.model->name().c_str(), cfg.run.rate_hz, trigger.c_str());
     if (!ready_file.empty()) {
       try {
@@ -564,7 +565,8 @@ int main(int argc, char** argv) {
       j["exit_reason"] = exit_reason;
       peic::cli::write_json_file(results, j);
     }
-    std::fprintf(stderr,
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr,
                  "peic_controller: %s; %lld cycles, %lld steps, %lld deadline misses, %lld safety reactions; "
                  "step p50 %.1f us p99 %.1f us max %.1f us; wake p99 %.1f us\n",
                  exit_reason.c_str(), static_cast<long long>(cycles), static_cast<long long>(steps),

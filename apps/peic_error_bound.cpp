@@ -230,7 +230,8 @@ int main(int argc, char** argv) {
       out(k, 4 + n) = en <= b.e_bound && edn <= b.edot_bound;
     }
     peic::gp::write_csv(out_csv, header, out);
-    std::printf("peic_error_bound: ||e_a|| <= %.4g, ||e_a'|| <= %.4g (L1 route); %.1f %% of %d samples inside on "
+    if (peic::cli::verbosity() >= 1)
+      std::printf("peic_error_bound: ||e_a|| <= %.4g, ||e_a'|| <= %.4g (L1 route); %.1f %% of %d samples inside on "
                 "the check window, %.1f %% on the fit window; Lyapunov ||x|| <= %.4g (%.4g with Lemma 1); wrote %s\n",
                 b.e_bound, b.edot_bound, 100.0 * b.inside_check, b.check_samples, 100.0 * b.inside_fit,
                 b.lyapunov_x_bound, b.lyapunov_lemma1_x_bound, out_json.c_str());

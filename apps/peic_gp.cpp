@@ -30,7 +30,7 @@ Usage:
   peic_gp train --data train.csv --x c1,c2,... --y t1,t2,... --out model.gpm
                 [--sparse none|sod|vfe] [--basis M] [--restarts R]
                 [--hyper hyper.json [--no-optimize]] [--inducing Z.csv] [--normalize none|inputs|targets|both]
-                [--seed S] [--max-iter K] [--hyperopt-subset N] [--verbose]
+                [--seed S] [--max-iter K] [--hyperopt-subset N] [-v]
   peic_gp predict --model model.gpm --data query.csv --out pred.csv
   peic_gp info --model model.gpm
   peic_gp export-header --model model.gpm --out model.hpp [--namespace NAME]
@@ -70,7 +70,7 @@ struct UsageError : std::runtime_error {
 struct Args {
   std::string data, x, y, out, sparse = "none", hyper, normalize = "none", model, ns = "peic_gp_model", inducing;
   long basis = 256, restarts = 3, seed = 1, max_iter = 300, hyperopt_subset = 512;
-  bool no_optimize = false, verbose = false;
+  bool no_optimize = false;
 };
 
 int cmd_train(const Args& a) {
@@ -92,7 +92,7 @@ int cmd_train(const Args& a) {
   opt.optimize = !a.no_optimize;  // --no-optimize needs --hyper (parser)
   opt.input_names = xs;
   opt.output_names = ys;
-  if (a.verbose) opt.log = [](const std::string& s) { std::cerr << "peic_gp: " << s << "\n"; };
+  if (peic::cli::verbosity() >= 2) opt.log = [](const std::string& s) { std::cerr << "peic_gp: " << s << "\n"; };
   if (!a.hyper.empty()) {
     const std::string& hp = a.hyper;
     const std::vector<NamedHyper> hs = read_hyper_json(hp);
@@ -197,7 +197,6 @@ int main(int argc, char** argv) {
   train->add_option("--hyperopt-subset", a.hyperopt_subset, "rows the hyperparameters are fitted on (default 512)")
       ->option_text("N")
       ->check(in_range(2, 100000));
-  train->add_flag("--verbose", a.verbose, "progress on stderr, the model's info at the end");
   CLI::App* predict = app.add_subcommand("predict", kPredict);
   predict->add_option("--model", a.model, "model file")->required()->option_text("model.gpm");
   predict->add_option("--data", a.data, "query CSV")->required()->option_text("query.csv");

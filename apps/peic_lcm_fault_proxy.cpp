@@ -249,7 +249,8 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  std::fprintf(stderr, "peic_lcm_fault_proxy: state %ld in, %ld out; command %ld in, %ld out\n",
+  if (peic::cli::verbosity() >= 1)
+    std::fprintf(stderr, "peic_lcm_fault_proxy: state %ld in, %ld out; command %ld in, %ld out\n",
                state.counts().received, state.counts().forwarded, command.counts().received,
                command.counts().forwarded);
   return 0;

@@ -118,7 +118,6 @@ int main(int argc, char** argv) {
   std::string config, out, repo_arg, plant_model, csv, data, report, max_error;
   double duration = -1.0;
   long seed = 1, attempts = 0;
-  bool quiet = false;
   std::string from_log, state_channel = "PEIC_STATE";
   app.add_option("--config", config,
                  "experiment config with controller.model gp (or nominal) and an excitation section")
@@ -157,7 +156,6 @@ int main(int argc, char** argv) {
       ->option_text("FILE");
   app.add_option("--state-channel", state_channel, "--from-log with an LCM log: the plant's state channel (default PEIC_STATE)")
       ->option_text("NAME");
-  app.add_flag("--quiet", quiet, "no progress output");
   app.parse_or_exit(argc, argv);
   const std::string repo = peic::cli::data_root(repo_arg);
   try {
@@ -187,7 +185,7 @@ int main(int argc, char** argv) {
       if (!std::filesystem::exists(plant_model)) throw FileError(plant_model, "--plant-model: no such file");
       lo.plant_model = std::filesystem::absolute(plant_model).string();
     }
-    if (!quiet) lo.log = [](const std::string& s) { std::fprintf(stderr, "peic_learn: %s\n", s.c_str()); };
+    if (peic::cli::verbosity() >= 1) lo.log = [](const std::string& s) { std::fprintf(stderr, "peic_learn: %s\n", s.c_str()); };
     if (!from_log.empty()) {
       if (!plant_model.empty() || duration > 0) app.fail("--from-log trains on the record: no --plant-model or --duration");
       if (!cfg.excitation.present)
@@ -212,7 +210,7 @@ int main(int argc, char** argv) {
         rec.q = st.position.topRows(K);
         rec.qd = st.velocity.topRows(K);
         rec.u = st.applied_input.bottomRows(K).leftCols(rd.num_actuated);  // applied from sample k on
-        if (!quiet)
+        if (peic::cli::verbosity() >= 1)
           std::fprintf(stderr, "peic_learn: %s: %ld states on %s (%ld malformed skipped)\n", from_log.c_str(),
                        static_cast<long>(st.position.rows()), state_channel.c_str(), st.skipped);
       } else {

@@ -264,7 +264,8 @@ int main(int argc, char** argv) {
     // commands do not wait behind ordinary processes (measured: round trip p99 6.8 ms and
     // the leg falling with two busy loops beside a run while the receive thread was SCHED_OTHER).
     node.start();
-    std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
                  cfg.run.robot.c_str(), realtime ? "realtime" : "lockstep", N, cfg.run.rate_hz, substeps, plant.timestep(),
                  static_cast<long long>(periods));
     int exit_code = 0;
@@ -460,7 +461,8 @@ int main(int argc, char** argv) {
       f.close();
       if (!f || std::rename(tmp.c_str(), path.c_str()) != 0) throw peic::FileError(path, "could not write");
     }
-    std::fprintf(stderr, "peic_plant: done: %lld commands applied, %lld periods with the watchdog's zero input, "
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_plant: done: %lld commands applied, %lld periods with the watchdog's zero input, "
                  "%llu malformed and %llu non-finite commands dropped\n",
                  static_cast<long long>(commands_applied), static_cast<long long>(watchdog_periods),
                  static_cast<unsigned long long>(commands.counters().malformed.load()),

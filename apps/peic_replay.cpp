@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
   double from = 0.0, duration = 0.0, speed = 1.0;
   peic::render::RenderOptions render;
   peic::render::VideoOptions video;
-  bool no_ghost = false, quiet = false;
+  bool no_ghost = false;
   app.add_option("RUN", run_arg, "a run directory or a LABEL.truth.csv")->required();
   app.add_option("--run", label, "the run's label when the directory holds several")->option_text("LABEL");
   app.add_option("--out", out, "the video (default RUN_DIR/LABEL.mp4)")->option_text("FILE");
@@ -120,7 +120,6 @@ int main(int argc, char** argv) {
       ->option_text("M")
       ->check(peic::cli::positive());
   app.add_flag("--no-ghost", no_ghost, "do not draw the controller's target");
-  app.add_flag("--quiet", quiet, "no progress lines");
   app.parse_or_exit(argc, argv);
   {
     int w = 0, h = 0;
@@ -179,7 +178,7 @@ int main(int argc, char** argv) {
         throw peic::FileError(truth_path, "row " + std::to_string(r + 2) + ": t or sequence is not an increasing number");
       if (!truth.row(r).allFinite()) {  // the simulation became non-finite: the video ends at the last finite state
         if (r == 0) throw peic::FileError(truth_path, "row 2: the first state is not finite");
-        if (!quiet)
+        if (peic::cli::verbosity() >= 1)
           std::fprintf(stderr, "peic_replay: %s: the state is not finite from t = %.4f s: the video ends before it\n",
                        truth_path.c_str(), truth(r, 0));
         rows = r;
@@ -204,7 +203,7 @@ int main(int argc, char** argv) {
           throw peic::FileError(merged_path, "row " + std::to_string(r + 2) + ": sequence is not a count");
         merged_row[static_cast<long long>(s)] = r;
       }
-    } else if (!quiet) {
+    } else if (peic::cli::verbosity() >= 1) {
       std::fprintf(stderr, "peic_replay: no %s: the video shows the time but not the tracking error\n",
                    merged_path.c_str());
     }
@@ -234,7 +233,7 @@ int main(int argc, char** argv) {
 
     peic::render::OffscreenRenderer renderer(*model, render);
     peic::render::VideoWriter writer(out, render.width, render.height, video);
-    if (!quiet)
+    if (peic::cli::verbosity() >= 1)
       std::fprintf(stderr, "peic_replay: %s: %ld frames (%.2f .. %.2f s of the run, %g fps, x%g) on %s\n",
                    out.c_str(), frames, from, from + duration, video.fps, speed, renderer.gl_renderer().c_str());
     const auto wall0 = std::chrono::steady_clock::now();
@@ -273,12 +272,12 @@ int main(int argc, char** argv) {
       if (speed != 1.0) overlay.bottom_left += "\nspeed x" + fixed(speed, 2).substr(1);
       renderer.render(*data, with_ghost ? ghost.get() : nullptr, overlay, rgb);
       writer.write(rgb.data());
-      if (!quiet && frames >= 100 && (k + 1) % (frames / 4) == 0 && k + 1 < frames)
+      if (peic::cli::verbosity() >= 1 && frames >= 100 && (k + 1) % (frames / 4) == 0 && k + 1 < frames)
         std::fprintf(stderr, "peic_replay: %ld/%ld frames\n", k + 1, frames);
     }
     writer.finish();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    if (!quiet)
+    if (peic::cli::verbosity() >= 1)
       std::fprintf(stderr, "peic_replay: wrote %s (%ld frames, %dx%d, %.1f s to render and encode)\n", out.c_str(),
                    frames, render.width, render.height, wall);
   } catch (const peic::Error& e) {

@@ -142,13 +142,24 @@ App::App(const std::string& name, const std::string& usage, const std::string& f
   fmt->column_width(28);
   formatter(fmt);
   set_help_flag("-h,--help", "this text");
+  // every program's -q / -v (peic.progress gives the Python programs the same meaning)
+  CLI::Option* q = add_flag("-q,--quiet", "errors only: no progress, event or summary lines on stderr");
+  add_flag("-v,--verbose", "also the details on stderr (what is done, step by step)")->excludes(q);
+  fallthrough();  // a subcommand's command line takes them too
   this->footer(footer);
 }
+
+namespace {
+int g_verbosity = 1;
+}
+
+int verbosity() { return g_verbosity; }
 
 void App::parse_or_exit(int argc, char** argv) {
   refuse_repeats(*this);
   try {
     parse(argc, argv);
+    g_verbosity = get_option("--quiet")->count() > 0 ? 0 : get_option("--verbose")->count() > 0 ? 2 : 1;
   } catch (const CLI::Success&) {  // --help
     std::cout << help();
     std::exit(0);

@@ -13,6 +13,7 @@ namespace peic::cli {
 
 /// A CLI::App whose help starts with `usage` (the usage line and what the program does), lists
 /// the options and ends with `footer` (the exit statuses). Subcommands inherit its conventions.
+/// It has -q/--quiet and -v/--verbose (verbosity()).
 class App : public CLI::App {
  public:
   App(const std::string& name, const std::string& usage, const std::string& footer = "");
@@ -23,6 +24,11 @@ class App : public CLI::App {
   /// A usage error found after parsing: `PROG: what (see --help)` on stderr, exit 2.
   [[noreturn]] void fail(const std::string& what) const;
 };
+
+/// Every program's verbosity, from its -q / -v (App::parse_or_exit): 0 errors only (-q), 1 the
+/// progress, event and summary lines (default), 2 also the details (-v). What a program writes to
+/// stdout or to files it was asked for does not depend on it.
+int verbosity();
 
 /// Sets MultiOptionPolicy::Throw on every option of app (and its subcommands) that takes one
 /// value: given twice, it is a usage error. parse_or_exit calls it.
