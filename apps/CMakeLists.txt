@@ -47,7 +47,7 @@ peic_app(peic_controller SOURCES peic_controller.cpp LIBS peic_cli peic::peic pe
 # peic_replay: a run's true states as an MP4 (MuJoCo's renderer, headless EGL; ffmpeg encodes).
 peic_app(peic_replay SOURCES peic_replay.cpp LIBS peic_cli peic::sim peic::render peic::peic)
 
-# The experiment runner (Python 3, standard library; matplotlib for figures).
+# The experiment runner: the entry point of peic.experiment (python/peic/experiment.py).
 install(PROGRAMS peic_experiment DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The learning pipeline: excitation, Savitzky-Golay qdd, H^e targets, GP training -> .gpm
@@ -58,4 +58,4 @@ peic_app(peic_lcm_log SOURCES peic_lcm_log.cpp LIBS peic_cli peic::lcm)
 peic_app(peic_lcm_inject SOURCES peic_lcm_inject.cpp LIBS peic_cli peic::lcm)
 # Faults between plant and controller: drop, delay, duplicate, reorder, corrupt (robustness tests).
 peic_app(peic_lcm_fault_proxy SOURCES peic_lcm_fault_proxy.cpp LIBS peic_cli peic::lcm)
-install(FILES peic_figures.py DESTINATION ${CMAKE_INSTALL_BINDIR})
+

@@ -16,12 +16,17 @@ endif()
 set(PEIC_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "the build tree's Python package root")
 pybind11_add_module(peic_python MODULE NO_EXTRAS bindings/peic_module.cpp)  # NO_EXTRAS: no LTO
 set_target_properties(peic_python PROPERTIES OUTPUT_NAME _peic LIBRARY_OUTPUT_DIRECTORY ${PEIC_PYTHON_DIR}/peic)
-target_link_libraries(peic_python PRIVATE peic_cli peic_experiment_lib)
+target_link_libraries(peic_python PRIVATE peic_cli peic_experiment_lib yaml-cpp)
 
-# the pure-Python modules beside the compiled one (copied on every build: edits show at once)
-file(GLOB PEIC_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/peic/*.py)
-add_custom_command(TARGET peic_python POST_BUILD
+# the pure-Python modules beside the compiled one (copied on every build: edits show at once),
+# and _paths.py: where this build's programs and its source tree are (peic.programs)
+file(GLOB PEIC_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/peic/*.py ${CMAKE_CURRENT_SOURCE_DIR}/peic/py.typed)
+set(_paths "# written by CMake (python/CMakeLists.txt): this build tree and its sources, for peic.programs\n")
+string(APPEND _paths "SOURCE_DIR = \"${PROJECT_SOURCE_DIR}\"\nBINARY_DIR = \"${PROJECT_BINARY_DIR}\"\n")
+file(CONFIGURE OUTPUT ${PEIC_PYTHON_DIR}/peic/_paths.py CONTENT "${_paths}")
+add_custom_target(peic_python_sources ALL
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${PEIC_PYTHON_SOURCES} ${PEIC_PYTHON_DIR}/peic/
   COMMENT "peic: the Python package in ${PEIC_PYTHON_DIR}/peic")
+add_dependencies(peic_python peic_python_sources)
 
 install(TARGETS peic_python LIBRARY DESTINATION lib/python3/dist-packages/peic)

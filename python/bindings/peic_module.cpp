@@ -11,6 +11,7 @@
 #include <pybind11/stl.h>
 
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,6 +33,9 @@
 #include "peic/gp/model_file.hpp"
 #include "peic/gp/predict.hpp"
 #include "peic/gp/train.hpp"
+#include "peic/sim/plant_setup.hpp"
+
+#include <yaml-cpp/yaml.h>
 
 namespace py = pybind11;
 using namespace peic;
@@ -151,6 +155,48 @@ py::tuple predict(const gp::GpModel& model, const ConstRowsRef& X) {
   return py::make_tuple(std::move(mean), std::move(var));
 }
 
+/// The posterior covariance of each output between the rows of X: cov(x, x') = sf2 k(x, x') -
+/// (F e_x) . (F e_x'), the cross term of the latent variance sf2 - |F e|^2 (eq. (14); F, e as in
+/// gp_model.hpp, for exact, SoD and VFE models alike). Returns (mean, cov), cov of shape
+/// (outputs, rows, rows).
+py::tuple predict_cov(const gp::GpModel& model, const ConstRowsRef& X) {
+  if (X.cols() != model.input_dim())
+    throw py::value_error("predict_cov: X has shape " + shape(X.rows(), X.cols()) + ", the model takes " +
+                          std::to_string(model.input_dim()) + " inputs per row");
+  const int ny = model.num_outputs();
+  const Eigen::Index R = X.rows();
+  RowMatrix mean(R, ny);
+  py::array_t<double> cov({static_cast<py::ssize_t>(ny), static_cast<py::ssize_t>(R), static_cast<py::ssize_t>(R)});
+  auto c = cov.mutable_unchecked<3>();
+  {
+    py::gil_scoped_release release;
+    gp::GpWorkspace ws(model);
+    Eigen::VectorXd m(ny), v(ny);
+    for (Eigen::Index r = 0; r < R; ++r) {
+      gp::predict(model, ws, X.row(r).transpose(), m, v);
+      mean.row(r) = m.transpose();
+    }
+    for (int ch = 0; ch < ny; ++ch) {
+      const gp::GpChannel& g = model.channel(ch);
+      const int M = g.num_basis();
+      RowMatrix U(R, model.input_dim());  // u = sqrt(W) (x - x_offset)
+      RowMatrix G(R, M);                  // rows F e_x
+      for (Eigen::Index r = 0; r < R; ++r) {
+        U.row(r) = (X.row(r) - model.x_offset().transpose()).cwiseProduct(g.sqrt_w.transpose());
+        const Eigen::VectorXd e =
+            (-0.5 * (g.basis.rowwise() - U.row(r)).rowwise().squaredNorm().array()).exp().matrix();
+        G.row(r) = (g.var_factor.triangularView<Eigen::Lower>() * e).transpose();
+      }
+      for (Eigen::Index i = 0; i < R; ++i)
+        for (Eigen::Index j = 0; j <= i; ++j) {
+          const double k = g.hyper.signal_var * std::exp(-0.5 * (U.row(i) - U.row(j)).squaredNorm());
+          c(ch, i, j) = c(ch, j, i) = k - G.row(i).dot(G.row(j));
+        }
+    }
+  }
+  return py::make_tuple(std::move(mean), cov);
+}
+
 py::list hyper_list(const gp::GpModel& model) {
   py::list l;
   for (int c = 0; c < model.num_outputs(); ++c) {
@@ -208,6 +254,122 @@ class Controller {
   control::ControllerStack stack_;
   control::SensorReading reading_;
   control::Command out_;
+};
+
+// ---- the plant ---------------------------------------------------------------------------------
+
+/// What the plant gives after reset() or a step(): the sensor reading (what a controller may see)
+/// and the true state (evaluation only), model coordinates.
+struct Observation {
+  double t = 0.0;
+  Eigen::VectorXd q, qd;                  ///< encoders and velocity estimates, q = J^-1 theta
+  Eigen::VectorXd q_true, qd_true, qdd_true;
+  bool failed = false;                    ///< lost balance or left the joint range
+  std::string fail_reason;
+};
+
+/// The plant side of an experiment file (or of a robot file at a given rate): the MuJoCo plant
+/// and its sensors, stepped one control period at a time exactly as run_closed_loop steps them
+/// (zero-order hold of u over the period's physics substeps, then a sensor sample).
+class Plant {
+ public:
+  Plant(const std::string& file, const std::string& plant_model, std::optional<double> rate_hz,
+        const std::string& repo_arg)
+      : setup_(plant_setup(file, rate_hz)),
+        plant_(sim::make_plant(with_model(setup_, plant_model), cli::data_root(repo_arg))),
+        sensors_(setup_.sensors),
+        opt_(options(setup_)),
+        rs_(plant_, sensors_, opt_, "peic.Plant") {
+    reset();
+  }
+  const Observation& reset() {
+    rs_.start(plant_, sensors_, opt_);
+    k_ = 0;
+    obs_.failed = false;
+    obs_.fail_reason.clear();
+    return observe();
+  }
+  const Observation& step(const ConstVecRef& u) {
+    need_size(u, rs_.n, "u");
+    const Eigen::VectorXd uu = u;
+    sim::step_period(plant_, rs_.substeps, [&](int) -> const Eigen::VectorXd& { return uu; });
+    ++k_;
+    return observe();
+  }
+  const Observation& last() const { return obs_; }
+  const sim::PlantSetup& setup() const { return setup_; }
+  const experiment::RunSetup& run_setup() const { return rs_; }
+  const sim::MujocoPlant& plant() const { return plant_; }
+
+ private:
+  static sim::PlantSetup plant_setup(const std::string& file, std::optional<double> rate_hz) {
+    YAML::Node doc;
+    try {
+      doc = YAML::LoadFile(file);
+    } catch (const YAML::Exception& e) {
+      throw FileError(file, e.what());
+    }
+    if (!doc.IsMap() || !doc["joints"]) {  // an experiment file (load_plant_setup says what is wrong)
+      if (rate_hz) throw py::value_error("rate_hz: an experiment file gives its rate (rate_hz is for a robot file)");
+      return sim::load_plant_setup(file);
+    }
+    if (!rate_hz || !(*rate_hz > 0)) throw py::value_error("rate_hz: a robot file needs the control rate, > 0");
+    sim::PlantSetup p;  // a robot file: its MJCF, encoders, velocity filter and limits
+    p.run.path = file;
+    p.run.name = file;
+    p.run.robot = file;
+    p.run.description = load_robot_file(file);
+    const RobotDescription& d = p.run.description;
+    p.run.n = d.num_actuated;
+    p.run.m = d.dof() - d.num_actuated;
+    p.run.rate_hz = *rate_hz;
+    if (d.balance_loss_limit > 0) p.run.balance_loss_limit = d.balance_loss_limit;
+    p.run.input_limits = d.input_limits;
+    p.mjcf = d.mjcf;
+    p.sensors.resolution = d.encoder_resolution;
+    if (d.velocity_cutoff_hz > 0) p.sensors.velocity_cutoff_hz = d.velocity_cutoff_hz;
+    p.sensors.dt = 1.0 / *rate_hz;
+    return p;
+  }
+  static sim::PlantSetup with_model(sim::PlantSetup p, const std::string& plant_model) {
+    if (!plant_model.empty()) p.mjcf = cli::absolute(plant_model);
+    return p;
+  }
+  static experiment::RunOptions options(const sim::PlantSetup& p) {  // as experiment::run_options
+    experiment::RunOptions opt;
+    opt.duration_s = p.run.duration_s;
+    opt.rate_hz = p.run.rate_hz;
+    opt.balance_loss_limit = p.run.balance_loss_limit;
+    if (!p.initial_q.empty()) opt.q0 = Eigen::Map<const Eigen::VectorXd>(p.initial_q.data(), p.initial_q.size());
+    opt.joint_from_model = p.run.description.joint_from_model;
+    return opt;
+  }
+  const Observation& observe() {
+    // time stamps as run_closed_loop and the plant process give them (integer microseconds)
+    obs_.t = static_cast<double>(k_ * std::llround(rs_.T * 1e6)) * 1e-6;
+    const Eigen::VectorXd th = plant_.q();
+    Eigen::VectorXd thm, thdm;
+    sensors_.sample(th, thm, thdm);
+    obs_.q = rs_.to_model(thm);
+    obs_.qd = rs_.to_model(thdm);
+    obs_.q_true = rs_.to_model(th);
+    obs_.qd_true = rs_.to_model(plant_.qd());
+    obs_.qdd_true = rs_.to_model(plant_.qdd());
+    const std::string why = sim::divergence(plant_, rs_.model_from_joint, opt_.balance_loss_limit);
+    if (!why.empty() && !obs_.failed) {  // the first failure is kept
+      obs_.failed = true;
+      obs_.fail_reason = why;
+    }
+    return obs_;
+  }
+
+  sim::PlantSetup setup_;
+  sim::MujocoPlant plant_;
+  sim::SensorModel sensors_;
+  experiment::RunOptions opt_;
+  experiment::RunSetup rs_;
+  long long k_ = 0;
+  Observation obs_;
 };
 
 // ---- the in-process closed loop -------------------------------------------------------------
@@ -322,6 +484,24 @@ PYBIND11_MODULE(_peic, m) {
       .def_property_readonly("input_names", &gp::GpModel::input_names)
       .def_property_readonly("output_names", &gp::GpModel::output_names)
       .def_property_readonly("hyper", &hyper_list, "Per output: name, lengthscales, signal_var, noise_var.")
+      .def("predict_cov", &predict_cov, py::arg("X"),
+           "Mean (rows, outputs) and the latent posterior covariance between the rows of X of each\n"
+           "output, shape (outputs, rows, rows).")
+      .def_property_readonly("log_marginal_likelihood",
+                             [](const gp::GpModel& g) {
+                               std::vector<double> l;
+                               for (const auto& c : g.channels()) l.push_back(c.log_marginal_likelihood);
+                               return l;
+                             },
+                             "Per output: the log marginal likelihood of the fit (exact, SoD subset) or VFE's bound.")
+      .def_property_readonly("sparse", [](const gp::GpModel& g) { return std::string(gp::to_string(g.sparse())); })
+      .def_property_readonly("num_basis", [](const gp::GpModel& g) {
+        std::vector<int> b;
+        for (int c = 0; c < g.num_outputs(); ++c) b.push_back(g.num_basis(c));
+        return b;
+      })
+      .def(py::pickle([](const gp::GpModel& g) { return py::bytes(gp::serialize_model(g)); },
+                      [](const py::bytes& b) { return gp::deserialize_model(std::string(b), "a pickled GpModel"); }))
       .def("__repr__", [](const gp::GpModel& g) {
         return "<peic.GpModel " + std::to_string(g.input_dim()) + " inputs, " + std::to_string(g.num_outputs()) +
                " outputs>";
@@ -408,12 +588,74 @@ PYBIND11_MODULE(_peic, m) {
         return s;
       });
 
+  py::class_<Observation>(m, "Observation",
+                          "What the plant gives: the sensor reading t, q, qd (what a controller may see) and\n"
+                          "the true state q_true, qd_true, qdd_true (evaluation only), model coordinates.")
+      .def_readonly("t", &Observation::t)
+      .def_readonly("q", &Observation::q)
+      .def_readonly("qd", &Observation::qd)
+      .def_readonly("q_true", &Observation::q_true)
+      .def_readonly("qd_true", &Observation::qd_true)
+      .def_readonly("qdd_true", &Observation::qdd_true)
+      .def_readonly("failed", &Observation::failed, "lost balance or left the joint range (from then on)")
+      .def_readonly("fail_reason", &Observation::fail_reason)
+      .def("__repr__", [](const Observation& o) {
+        return "<peic.Observation t=" + std::to_string(o.t) + (o.failed ? " failed: " + o.fail_reason : "") + ">";
+      });
+  py::class_<Plant>(m, "Plant",
+                    "The MuJoCo plant of an experiment file (its plant part: MJCF, sensors, rate, initial\n"
+                    "state) or of a robot file at rate_hz, stepped one control period at a time as\n"
+                    "run_closed_loop and peic_plant --lockstep step it. A loop closed in Python:\n"
+                    "    obs = plant.reset()\n"
+                    "    while obs.t < 10:\n"
+                    "        obs = plant.step(controller.step(obs.t, obs.q, obs.qd))")
+      .def(py::init<const std::string&, const std::string&, std::optional<double>, const std::string&>(),
+           py::arg("file"), py::kw_only(), py::arg("plant_model") = "", py::arg("rate_hz") = py::none(),
+           py::arg("repo") = "")
+      .def("reset", &Plant::reset, py::return_value_policy::copy,
+           "Rest at the initial state, time 0; returns the first observation.")
+      .def("step", &Plant::step, py::arg("u"), py::return_value_policy::copy,
+           "Holds u (model units, n entries) over one control period; returns the observation after it.")
+      .def_property_readonly("observation", &Plant::last, py::return_value_policy::copy)
+      .def_property_readonly("n", [](const Plant& p) { return p.run_setup().n; })
+      .def_property_readonly("m", [](const Plant& p) { return p.run_setup().m; })
+      .def_property_readonly("rate_hz", [](const Plant& p) { return p.setup().run.rate_hz; })
+      .def_property_readonly("duration_s", [](const Plant& p) { return p.setup().run.duration_s; },
+                             "The experiment file's run duration (what run_closed_loop runs).")
+      .def_property_readonly("substeps", [](const Plant& p) { return p.run_setup().substeps; })
+      .def_property_readonly("timestep", [](const Plant& p) { return p.plant().timestep(); })
+      .def_property_readonly("joints", [](const Plant& p) { return p.setup().run.description.joints; })
+      .def_property_readonly("input_limits",
+                             [](const Plant& p) {
+                               std::vector<double> l;
+                               for (int i = 0; i < p.plant().num_inputs(); ++i) l.push_back(p.plant().input_limit(i));
+                               return l;
+                             });
+
   m.def("run_closed_loop", &run_closed_loop, py::arg("config"), py::kw_only(), py::arg("gp_model") = "",
         py::arg("plant_model") = "", py::arg("duration") = py::none(), py::arg("bem_time_budget_ms") = py::none(),
         py::arg("repo") = "",
         "The in-process closed loop of an experiment file, as peic_closed_loop runs it: a dict of\n"
         "arrays sampled at the control rate (t, q, qd, qdd: true state; q_meas, qd_meas: what the\n"
         "controller saw; qa_ref, qe, u, var, qdd_cmd, bem_ok, saturated) and the run's outcome.");
+  m.def("error_stats",
+        [](const ConstVecRef& t, const ConstRowsRef& e, double t_from, double t_end) {
+          if (t.size() != e.rows())
+            throw py::value_error("error_stats: " + std::to_string(t.size()) + " times for e of shape " +
+                                  shape(e.rows(), e.cols()));
+          const experiment::AbsErrorStats s = experiment::abs_error_stats(t, e, t_from, t_end);
+          py::dict d;
+          d["mean"] = s.mean;
+          d["std"] = s.std;
+          d["max"] = s.max;
+          d["samples"] = s.samples;
+          return d;
+        },
+        py::arg("t"), py::arg("e"), py::kw_only(), py::arg("t_from") = 0.0,
+        py::arg("t_end") = std::numeric_limits<double>::infinity(),
+        "Table I's statistics of an error signal e (rows at times t): mean, std (of the population) and\n"
+        "max of |e| per column over t_from <= t < t_end, and the number of samples; NaN where none.\n"
+        "The C++ experiment::abs_error_stats, which peic_closed_loop uses too.");
   m.def("learn", &learn, py::arg("config"), py::kw_only(), py::arg("out") = "", py::arg("seed") = 1,
         py::arg("duration") = py::none(), py::arg("repo") = "", py::arg("verbose") = false,
         "The learning pipeline of peic_learn for an experiment file with an excitation section:\n"

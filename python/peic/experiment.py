@@ -1,5 +1,9 @@
-#!/usr/bin/python3
-"""peic_experiment: runs experiments as two processes over LCM.
+"""peic.experiment: runs experiments as two processes over LCM, as functions and as a program.
+
+    import peic.experiment as ex
+    furuta = ex.furuta("results")         # Table I and Fig. 3: a dict, its "runs" the results below
+    leg = ex.leg("results", figures=False)
+    one = ex.run("configs/furuta_eic_physical.yaml", "out/run")   # one run: its results entry
 
   peic_experiment run CONFIG.yaml [options]    one run: plant + controller + lcm-logger
   peic_experiment furuta [options]             Table I and Fig. 3: learn S^n1, S^n2 GPs, run three controllers
@@ -7,11 +11,13 @@
   peic_experiment all [options]                both
 
 The plant (peic_plant) and the controller (peic_controller) are started on an
-LCM URL of their own (a port chosen for this run, ttl=0), lcm-logger records
-the traffic, and when the plant has run its duration both are stopped. The
-run directory gets results.json, the time series as CSV (controller view and
-the plant's true state), the LCM log and each process's own summary; with
---video also LABEL.mp4, the run's true states rendered by peic_replay.
+LCM URL of their own (a port chosen for this run, ttl=0; --lcm-url URL for one
+of yours, e.g. to watch with scripts/lcm-spy; the URL is printed either way),
+lcm-logger records the traffic, and when the plant has run its duration both
+are stopped. The run directory gets results.json, the time series as CSV
+(controller view and the plant's true state), the LCM log and each process's
+own summary; with --video also LABEL.mp4, the run's true states rendered by
+peic_replay.
 
 results.json: {"robot", "runs": [{"label", "controller", "nominal", "mode", "rate_hz",
 "duration_s", "diverged", "settle_s", "e_abs_mean", "e_abs_std", "e_abs_max",
@@ -19,7 +25,8 @@ results.json: {"robot", "runs": [{"label", "controller", "nominal", "mode", "rat
 one e_* entry per generalized coordinate (actuated: error to the reference;
 unactuated: error to the estimated BEM), over t >= settle_s (default: the end
 of the reference ramp, reference_ramp_s; the runs of one table share it) and,
-for a run that diverged, until it diverged. "error_bound" (a run that did not
+for a run that diverged, until it diverged (peic.error_stats: the C++
+statistics peic_closed_loop prints). "error_bound" (a run that did not
 diverge): peic_error_bound's ultimate bound of the external error, eq. (26),
 fitted on the first half of the statistics window and checked on the second
 (LABEL.bound.json, LABEL.bound.csv).
@@ -33,32 +40,21 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
-HERE = os.path.dirname(os.path.realpath(__file__))
-sys.path.insert(0, HERE)  # peic_figures.py lives beside this script
-# peic.launch: the source tree's python/, or the installed module (on sys.path, or under the prefix)
-for _d in (os.path.join(HERE, "..", "python"),
-           os.path.join(HERE, "..", "lib", "python3", "dist-packages")):
-    if os.path.isfile(os.path.join(_d, "peic", "launch.py")):
-        sys.path.insert(0, os.path.realpath(_d))
-        break
-from peic import launch  # noqa: E402
+import numpy as np
+
+from . import figures as peic_figures
+from . import launch, programs, progress
+from ._peic import error_stats
 
 
 def find_tool(name):
-    """A peic program: $PEIC_BIN_DIR, beside this script, or the build tree."""
-    for d in (os.environ.get("PEIC_BIN_DIR"), HERE, os.path.join(HERE, "..", "build", "apps")):
-        if d and os.path.isfile(os.path.join(d, name)) and os.access(os.path.join(d, name), os.X_OK):
-            return os.path.realpath(os.path.join(d, name))
-    sys.exit(f"peic_experiment: cannot find {name}: build first (scripts/setup) or set PEIC_BIN_DIR")
+    """A peic program (peic.programs.find)."""
+    return programs.find(name)
 
 
 def data_root():
-    for d in (os.path.join(HERE, ".."), os.path.join(HERE, "..", "share", "peic")):
-        if os.path.isdir(os.path.join(d, "models")) and os.path.isdir(os.path.join(d, "configs")):
-            return os.path.realpath(d)
-    return os.path.realpath(os.path.join(HERE, ".."))
+    return programs.data_root()
 
 
 def read_csv(path):
@@ -74,15 +70,6 @@ def read_csv(path):
         for h, v in zip(header, r):
             cols[h].append(float(v))
     return cols
-
-
-def mean_std_max(values):
-    if not values:
-        return float("nan"), float("nan"), float("nan")
-    a = [abs(v) for v in values]
-    m = sum(a) / len(a)
-    sd = math.sqrt(sum((x - m) ** 2 for x in a) / len(a))
-    return m, sd, max(a)
 
 
 def config_label(config):
@@ -143,19 +130,18 @@ def merge_and_score(ctl_csv, truth_csv, ctl, plant, settle_s, out_csv):
     os.replace(out_csv + ".tmp", out_csv)
     t_end = plant["diverge_time_s"] if plant["diverged"] else float("inf")
     t_from = settle_s if any(settle_s <= r[0] < t_end for r in rows) else 0.0  # diverged before settling
-    e_mean, e_std, e_max = [], [], []
-    for k in range(N):
-        vals = [r[8][k] for r in rows if t_from <= r[0] < t_end]
-        mean, sd, mx = mean_std_max(vals)
-        e_mean.append(mean)
-        e_std.append(sd)
-        e_max.append(mx)
+    times = np.array([r[0] for r in rows], dtype=float)
+    errors = np.array([r[8] for r in rows], dtype=float).reshape(len(rows), N)
+    stats = error_stats(times, errors, t_from=t_from, t_end=t_end)  # Table I's statistics, the C++ ones
+    e_mean, e_std, e_max = (stats[k].tolist() for k in ("mean", "std", "max"))
     return e_mean, e_std, e_max, len(rows), t_from
 
 
 def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, gp_model=None, settle_s=None,
-            realtime_policy="preferred", extra_plant=(), extra_controller=(), label=None, log_lcm=True, quiet=False):
-    """Runs one experiment over LCM; returns its results.json entry."""
+            realtime_policy="preferred", extra_plant=(), extra_controller=(), label=None, log_lcm=True,
+            lcm_url=None, log=None):
+    """Runs one experiment over LCM (on lcm_url, or a private URL); returns (robot, its results.json entry)."""
+    log = log or progress.Log(progress.NORMAL, stream=sys.stdout)
     if not os.path.isfile(config):
         raise RuntimeError(f"{config}: no such config file")
     os.makedirs(out_dir, exist_ok=True)
@@ -166,22 +152,26 @@ def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, g
     for k in ("controller.json", "plant.json"):
         if os.path.exists(files[k]):
             os.remove(files[k])
-    with launch.Run(out_dir) as run:
-        ctl_cmd = [find_tool("peic_controller"), "--config", config, "--lcm-url", run.url,
+    with launch.Run(out_dir, lcm_url=lcm_url) as run:
+        log(f"{label}: LCM URL {run.url}")  # lcm-spy, lcm-logger or PlotJuggler attach here
+        quiet_children = progress.flags(min(log.level, progress.NORMAL))  # their summaries go to their logs
+        ctl_cmd = [find_tool("peic_controller"), "--config", config, "--repo", data_root(), "--lcm-url", run.url,
                    "--trigger", "state" if mode == "lockstep" else "arrival",
                    "--realtime", realtime_policy if mode == "realtime" else "ignore",
                    "--log-csv", files["controller.csv"], "--results", files["controller.json"]]
         if gp_model:
             ctl_cmd += ["--gp-model", gp_model]
-        ctl_cmd += list(extra_controller)
-        plant_cmd = [find_tool("peic_plant"), "--config", config, "--lcm-url", run.url, f"--{mode}",
+        ctl_cmd += list(extra_controller) + quiet_children
+        plant_cmd = [find_tool("peic_plant"), "--config", config, "--repo", data_root(), "--lcm-url", run.url, f"--{mode}",
                      "--truth-csv", files["truth.csv"], "--summary", files["plant.json"],
                      "--state-log", files["states.lcmlog"]]  # the plant's own complete record (peic_learn --from-log)
         if duration is not None:
             plant_cmd += ["--duration", str(duration)]
         if plant_model:
             plant_cmd += ["--plant-model", plant_model]
-        plant_cmd += list(extra_plant)
+        plant_cmd += list(extra_plant) + quiet_children
+        log.detail(f"{label}: " + " ".join(ctl_cmd))
+        log.detail(f"{label}: " + " ".join(plant_cmd))
         if log_lcm:
             run.start_logger(files["lcmlog"])
         try:
@@ -245,16 +235,15 @@ def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, g
     }
     if not diverged:  # the ultimate bound of the external error, eq. (26), fitted on one half, checked on the other
         entry["error_bound"] = error_bound(config, ts_csv, gp_model, stats_from)
-    if not quiet:
-        units = cj.get("coordinate_units") or []
-        es = ", ".join(f"|e{k + 1}| {fmt(m, '.4f')} ± {fmt(s, '.4f')} {units[k] if k < len(units) else 'rad'}"
-                       for k, (m, s) in enumerate(zip(e_mean, e_std)))
-        print(f"  {label}: {controller}/{nominal} {mode}: {'DIVERGED at %.2f s (%s)' % (pj['diverge_time_s'], pj['diverge_reason']) if pj['diverged'] else 'bounded'}; "
-              f"{es}; {cj['deadline_misses']} deadline misses; step p50 {fmt(cj['step_us']['p50'], '.0f')} us", flush=True)
+    units = cj.get("coordinate_units") or []
+    es = ", ".join(f"|e{k + 1}| {fmt(m, '.4f')} ± {fmt(s, '.4f')} {units[k] if k < len(units) else 'rad'}"
+                   for k, (m, s) in enumerate(zip(e_mean, e_std)))
+    log(f"  {label}: {controller}/{nominal} {mode}: {'DIVERGED at %.2f s (%s)' % (pj['diverge_time_s'], pj['diverge_reason']) if pj['diverged'] else 'bounded'}; "
+        f"{es}; {cj['deadline_misses']} deadline misses; step p50 {fmt(cj['step_us']['p50'], '.0f')} us")
     return cj["robot"], entry
 
 
-def video(out_dir, label):
+def write_video(out_dir, label):
     """peic_replay: the run's true states as OUT_DIR/LABEL.mp4 (MuJoCo's renderer, headless; ffmpeg)."""
     path = os.path.join(out_dir, f"{label}.mp4")
     r = subprocess.run([find_tool("peic_replay"), out_dir, "--run", label, "--out", path, "--repo", data_root(),
@@ -268,7 +257,7 @@ def error_bound(config, run_csv, gp_model, settle_s):
     """peic_error_bound on a run's time series: its JSON (LABEL.bound.json) with the files it wrote."""
     stem = run_csv[:-4]
     cmd = [find_tool("peic_error_bound"), "--config", config, "--run", run_csv, "--settle", repr(settle_s),
-           "--repo", data_root(), "--out", stem + ".bound.json", "--out-csv", stem + ".bound.csv"]
+           "--repo", data_root(), "--out", stem + ".bound.json", "--out-csv", stem + ".bound.csv", "--quiet"]
     if gp_model:
         cmd += ["--gp-model", gp_model]
     p = subprocess.run(cmd, capture_output=True, text=True)
@@ -311,18 +300,30 @@ def write_results(path, robot, runs):
     os.replace(tmp, path)
 
 
+def run(config, out="out/run", *, realtime=False, realtime_policy="preferred", duration=None, plant_model=None,
+        gp_model=None, settle=None, name=None, lcm_url=None, figure=True, video=False, verbosity=progress.NORMAL):
+    """One experiment file as two processes over LCM (peic_experiment run): its results.json entry, a dict
+    (the statistics, the files it wrote under out, "robot"); with figure, also OUT/LABEL.png."""
+    log = progress.Log(verbosity, stream=sys.stdout)
+    config = os.path.realpath(config)
+    robot, entry = run_one(config, out, mode="realtime" if realtime else "lockstep", duration=duration,
+                           plant_model=plant_model, gp_model=gp_model, settle_s=settle, label=name,
+                           realtime_policy=realtime_policy, lcm_url=lcm_url, log=log)
+    write_results(os.path.join(out, "results.json"), robot, [entry])
+    written = [os.path.join(out, "results.json")]
+    if figure:
+        written.append(os.path.join(out, f"{entry['label']}.png"))
+        peic_figures.run_figure(out, entry, written[-1])
+    if video:
+        written.append(write_video(out, entry["label"]))
+    log(f"peic_experiment: wrote {' and '.join(written)}")
+    return dict(entry, robot=robot)
+
+
 def cmd_run(a):
-    config = os.path.realpath(a.config)
-    robot, entry = run_one(config, a.out, mode="realtime" if a.realtime else "lockstep", duration=a.duration,
-                           plant_model=a.plant_model, gp_model=a.gp_model, settle_s=a.settle, label=a.name,
-                           realtime_policy=a.realtime_policy)
-    write_results(os.path.join(a.out, "results.json"), robot, [entry])
-    figure = os.path.join(a.out, f"{entry['label']}.png")
-    import peic_figures
-    peic_figures.run_figure(a.out, entry, figure)
-    print(f"peic_experiment: wrote {os.path.join(a.out, 'results.json')} and {figure}")
-    if a.video:
-        print(f"peic_experiment: wrote {video(a.out, entry['label'])}")
+    run(a.config, a.out, realtime=a.realtime, realtime_policy=a.realtime_policy, duration=a.duration,
+        plant_model=a.plant_model, gp_model=a.gp_model, settle=a.settle, name=a.name, lcm_url=a.lcm_url,
+        video=a.video, verbosity=progress.verbosity(a))
     return 0
 
 
@@ -357,15 +358,7 @@ def load_paper(path):
     return doc
 
 
-class Progress:
-    def __init__(self):
-        self.t0 = time.monotonic()
-
-    def __call__(self, msg):
-        print(f"[{time.monotonic() - self.t0:7.1f} s] {msg}", flush=True)
-
-
-def learn(config, out_file, progress, seed=None, duration=None, plant_model=None, log=None):
+def learn(config, out_file, seed=None, duration=None, plant_model=None, log=None):
     cmd = [find_tool("peic_learn"), "--config", config, "--out", out_file, "--repo", data_root()]
     if seed is not None:
         cmd += ["--seed", str(seed)]
@@ -379,63 +372,109 @@ def learn(config, out_file, progress, seed=None, duration=None, plant_model=None
         raise RuntimeError(f"peic_learn failed ({rc}) for {config}: see {log}")
 
 
-def run_robot(robot, spec, a, progress):
-    out = os.path.join(a.out, robot)
+def run_robot(robot, spec, out_root, options, log, bar, figures=True, video=False):
+    """The paper's experiments of one robot (configs/paper.yaml): GP models, runs, outputs."""
+    out = os.path.join(out_root, robot)
     os.makedirs(out, exist_ok=True)
+    mode = "realtime" if options["realtime"] else "lockstep"
     gp_files = {}
     for m in spec.get("gp_models") or []:
         name, cfg = m["name"], m["config"]
         gp_files[name] = os.path.join(out, f"gp_{name}.gpm")
-        progress(f"{robot}: collect data and train the GP for nominal model {name} ({cfg})")
-        learn(os.path.join(data_root(), cfg), gp_files[name], progress, seed=a.seed, plant_model=a.plant_model,
+        log(f"{robot}: collect data and train the GP for nominal model {name} ({cfg})")
+        bar.set_postfix_str(f"{robot}: GP {name}")
+        learn(os.path.join(data_root(), cfg), gp_files[name], seed=options["seed"], plant_model=options["plant_model"],
               log=os.path.join(out, f"learn_{name}.log"))
-        progress(f"{robot}: trained {os.path.basename(gp_files[name])}")
+        bar.update()
+        log(f"{robot}: trained {os.path.basename(gp_files[name])}")
     entries = []
     robot_name = robot
     for r in spec["runs"]:
         label, cfg, gp = r["label"], r["config"], r.get("gp")
-        progress(f"{robot}: run {label} ({'realtime' if a.realtime else 'lockstep'}, "
-                 f"{a.duration if a.duration else 'config'} s)")
-        robot_name, entry = run_one(os.path.join(data_root(), cfg), out, mode="realtime" if a.realtime else "lockstep",
-                                    duration=a.duration, plant_model=a.plant_model,
-                                    gp_model=gp_files.get(gp) if gp else None, settle_s=a.settle, label=label,
-                                    realtime_policy=a.realtime_policy)
+        log(f"{robot}: run {label} ({mode}, {options['duration'] if options['duration'] else 'config'} s)")
+        bar.set_postfix_str(f"{robot}: {label}")
+        robot_name, entry = run_one(os.path.join(data_root(), cfg), out, mode=mode, duration=options["duration"],
+                                    plant_model=options["plant_model"], gp_model=gp_files.get(gp) if gp else None,
+                                    settle_s=options["settle"], label=label,
+                                    realtime_policy=options["realtime_policy"], lcm_url=options["lcm_url"], log=log)
         entries.append(entry)
-        if a.video:
-            progress(f"{robot}: wrote {video(out, label)}")
+        bar.update()
+        if video:
+            log(f"{robot}: wrote {write_video(out, label)}")
     ramps = sorted({e["reference_ramp_s"] for e in entries})
     if len(ramps) > 1:  # one ramp for every controller of a table (and one statistics window)
         raise RuntimeError(f"{robot}: the runs of one table ramp their references in differently ({ramps} s): "
                            "give every config of the table the same reference_ramp_s")
     write_results(os.path.join(out, "results.json"), robot_name, entries)
-    import peic_figures
+    result = {"robot": robot_name, "out": out, "runs": entries}
     for o in spec.get("outputs") or []:
         if o == "table_i":
-            with open(os.path.join(a.out, "table_i.md"), "w") as f:
+            result["table_i"] = peic_figures.table_i(entries)
+            with open(os.path.join(out_root, "table_i.md"), "w") as f:
                 f.write(peic_figures.table_i_markdown(entries))
-            progress(f"{robot}: wrote {os.path.join(a.out, 'table_i.md')}")
-        elif o == "figure_3":
-            peic_figures.figure_3(out, entries, os.path.join(a.out, "fig3.png"))
-            progress(f"{robot}: wrote fig3.png")
-        elif o == "figure_4":
-            peic_figures.figure_4(out, entries, os.path.join(a.out, "fig4.png"))
-            progress(f"{robot}: wrote fig4.png")
-    return entries
+            log(f"{robot}: wrote {os.path.join(out_root, 'table_i.md')}")
+        elif o == "figure_3" and figures:
+            peic_figures.figure_3(out, entries, os.path.join(out_root, "fig3.png"))
+            log(f"{robot}: wrote fig3.png")
+        elif o == "figure_4" and figures:
+            peic_figures.figure_4(out, entries, os.path.join(out_root, "fig4.png"))
+            log(f"{robot}: wrote fig4.png")
+    return result
+
+
+def paper(robots=None, out="results", *, paper_file=None, realtime=False, realtime_policy="preferred",
+          duration=None, plant_model=None, seed=None, settle=None, lcm_url=None, figures=True, video=False,
+          verbosity=progress.NORMAL):
+    """The paper's experiments of configs/paper.yaml (or paper_file) for robots (default: all of it):
+    {robot: {"robot", "out", "runs": [results entries], "table_i" (furuta)}}; with figures, also
+    OUT/fig3.png and OUT/fig4.png. Table I (OUT/table_i.md) is written either way."""
+    log = progress.Log(verbosity, stream=sys.stdout)
+    paper_file = paper_file or os.path.join(data_root(), "configs", "paper.yaml")
+    spec = load_paper(paper_file)
+    robots = list(spec) if robots is None else [robots] if isinstance(robots, str) else list(robots)
+    for robot in robots:
+        if robot not in spec:
+            raise RuntimeError(f"{paper_file}: no experiments for {robot} (it has {', '.join(spec)})")
+    if plant_model and len(robots) > 1:
+        raise RuntimeError("--plant-model names one robot's MJCF: use it with furuta or leg, not all")
+    options = dict(realtime=realtime, realtime_policy=realtime_policy, duration=duration, plant_model=plant_model,
+                   seed=seed, settle=settle, lcm_url=lcm_url)
+    steps = sum(len(spec[r].get("gp_models") or []) + len(spec[r]["runs"]) for r in robots)
+    results = {}
+    with log.bar(total=steps, desc="peic_experiment", unit="step") as bar:
+        for robot in robots:
+            results[robot] = run_robot(robot, spec[robot], out, options, log, bar, figures=figures, video=video)
+    log(f"done: results in {out}")
+    return results
+
+
+def furuta(out="results", **options):
+    """Table I and Fig. 3 (paper(["furuta"], ...)): the Furuta's results."""
+    return paper(["furuta"], out, **options)["furuta"]
+
+
+def leg(out="results", **options):
+    """Fig. 4 (paper(["leg"], ...)): the leg's results."""
+    return paper(["leg"], out, **options)["leg"]
+
+
+def all(out="results", **options):  # noqa: A001 (peic_experiment all)
+    """Table I, Fig. 3 and Fig. 4: every robot of configs/paper.yaml, {robot: results}."""
+    return paper(None, out, **options)
 
 
 def cmd_paper(a):
-    progress = Progress()
-    paper = load_paper(a.paper)
-    robots = list(paper) if a.cmd == "all" else [a.cmd]
-    for robot in robots:
-        if robot not in paper:
-            raise RuntimeError(f"{a.paper}: no experiments for {robot} (it has {', '.join(paper)})")
-    if a.plant_model and len(robots) > 1:
-        sys.exit("peic_experiment: --plant-model names one robot's MJCF: use it with furuta or leg, not all")
-    for robot in robots:
-        run_robot(robot, paper[robot], a, progress)
-    progress(f"done: results in {a.out}")
+    paper(None if a.cmd == "all" else [a.cmd], a.out, paper_file=a.paper, realtime=a.realtime,
+          realtime_policy=a.realtime_policy, duration=a.duration, plant_model=a.plant_model, seed=a.seed,
+          settle=a.settle, lcm_url=a.lcm_url, video=a.video, verbosity=progress.verbosity(a))
     return 0
+
+
+def add_common(parser):
+    parser.add_argument("--lcm-url", metavar="URL",
+                        help="run on this LCM URL (e.g. udpm://239.255.76.67:7667?ttl=0) instead of a private one, "
+                             "to watch it with scripts/lcm-spy; the URL in use is printed either way")
+    progress.add_arguments(parser)
 
 
 def main(argv=None):
@@ -456,11 +495,12 @@ def main(argv=None):
                    help="statistics over t >= SETTLE s (default: the end of the config's reference ramp)")
     r.add_argument("--name", help="run label (file prefix; default: the config's file name)")
     r.add_argument("--video", action="store_true", help="also a video of the run, LABEL.mp4 (peic_replay)")
+    add_common(r)
     r.set_defaults(func=cmd_run)
     for name, what in (("furuta", "Table I and Fig. 3"), ("leg", "Fig. 4"), ("all", "Table I, Fig. 3 and Fig. 4")):
         e = sub.add_parser(name, help=f"the paper's {what}: collect, train, run, tabulate, plot")
         e.add_argument("--out", default="results", help="output directory (default results)")
-        e.add_argument("--paper", default=os.path.join(data_root(), "configs", "paper.yaml"),
+        e.add_argument("--paper", default=None,
                        help="the experiments as data (default: configs/paper.yaml)")
         g = e.add_mutually_exclusive_group()
         g.add_argument("--lockstep", action="store_true", help="deterministic, as fast as the machine allows (default)")
@@ -473,6 +513,7 @@ def main(argv=None):
         e.add_argument("--settle", type=float, default=None,
                        help="statistics over t >= SETTLE s (default: the end of the configs' reference ramp, one for all "
                             "runs of a table)")
+        add_common(e)
         e.set_defaults(func=cmd_paper)
     a = p.parse_args(argv)
 

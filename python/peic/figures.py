@@ -1,7 +1,7 @@
-"""Figures and Table I of the paper, from the CSVs peic_experiment writes.
+"""peic.figures: the paper's figures and Table I, from the CSVs peic_experiment writes.
 
-Used by peic_experiment (furuta, leg, all); also runnable on an output dir:
-  /usr/bin/python3 peic_figures.py OUT_DIR
+Used by peic.experiment (furuta, leg, all); also runnable on an output dir:
+  python3 -m peic.figures OUT_DIR
 """
 
 import csv
@@ -39,9 +39,29 @@ def _plt():
     return plt
 
 
+TABLE_I_COLUMNS = ((("eic-gp", "n1"), "S^n1"), (("eic-gp", "n2"), "S^n2"), (("eic-model", "physical"), "Model-based"))
+
+
+def table_i(runs):
+    """Table I as data, one dict per column (S^n1, S^n2, model-based): the run's label, mean and std
+    of |e1| and |e2| in rad (None where the column has no run), whether and when it diverged, and
+    the paper's hardware figures."""
+    by = {(r["controller"], r["nominal"]): r for r in runs}
+    table = []
+    for key, column in TABLE_I_COLUMNS:
+        r = by.get(key)
+        cell = {"column": column, "controller": key[0], "nominal": key[1],
+                "paper": {f"e{k + 1}": PAPER_TABLE_I[key][k] for k in range(2)}}
+        cell.update({"label": None, "measured": None, "diverged": None, "diverge_time_s": None} if r is None else
+                    {"label": r["label"], "diverged": r["diverged"], "diverge_time_s": r["diverge_time_s"],
+                     "measured": {f"e{k + 1}": (r["e_abs_mean"][k], r["e_abs_std"][k]) for k in range(2)}})
+        table.append(cell)
+    return table
+
+
 def table_i_markdown(runs):
     """Table I as the paper lays it out, measured beside the paper's numbers."""
-    order = [("eic-gp", "n1"), ("eic-gp", "n2"), ("eic-model", "physical")]
+    order = [key for key, _ in TABLE_I_COLUMNS]
     by = {(r["controller"], r["nominal"]): r for r in runs}
     head = "| | " + " | ".join(["$S^{n1}$", "$S^{n2}$", "Model-based"]) + " |"
     lines = ["Table I — tracking errors of the rotary inverted pendulum, mean ± one standard deviation (rad), "

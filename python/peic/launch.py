@@ -45,6 +45,15 @@ def url(port):
     return f"udpm://{GROUP}:{port}?ttl=0&recv_buf_size={RECV_BUF}"
 
 
+def port_of(lcm_url):
+    """The UDP port of a udpm:// URL on peic's group (the one a listener of this module joins)."""
+    import urllib.parse
+    u = urllib.parse.urlsplit(lcm_url)
+    if u.scheme != "udpm" or u.hostname != GROUP or u.port is None:
+        raise ValueError(f"LCM URL {lcm_url!r}: expected udpm://{GROUP}:PORT[?options]")
+    return u.port
+
+
 class PortReservation:
     """A UDP port held for one run: bound with SO_REUSEADDR, so LCM (which binds its
     multicast port the same way) can share it while a second run's probe, which binds
@@ -118,6 +127,37 @@ class _Subscriber:
         return pkt[8:end].decode(errors="replace"), pkt[end + 1:]
 
 
+def _sequence_at_least(data, sequence):
+    return len(data) >= 24 and struct.unpack_from(">q", data, 16)[0] >= sequence
+
+
+def sequence_of(data):
+    """The sequence of a peic message (state, command or status): after the fingerprint and utime."""
+    return struct.unpack_from(">q", data, 16)[0]
+
+
+def wait_message(port, channel, condition=lambda data: True, timeout=30.0, check=lambda: None):
+    """Waits until a message on channel at port (a URL's, port_of) satisfies condition(data), data being
+    the LCM-encoded message (fingerprint first); returns data. TimeoutError after timeout s; check() is
+    called between datagrams (to raise when a process of the run ended). It only waits: a datagram it
+    misses is followed by the next."""
+    with _Subscriber(port) as sub:
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError(f"no message on {channel} (port {port}) as waited for within {timeout:g} s")
+            got = sub.receive(min(left, 0.1))
+            if got is not None and got[0] == channel and condition(got[1]):
+                return got[1]
+            check()
+
+
+def wait_sequence(port, channel, sequence, timeout=30.0, check=lambda: None):
+    """wait_message for a peic message on channel whose sequence is at least sequence; returns it."""
+    return sequence_of(wait_message(port, channel, lambda d: _sequence_at_least(d, sequence), timeout, check))
+
+
 class Child:
     def __init__(self, name, proc, log_path, stop_signal):
         self.name, self.proc, self.log_path, self.stop_signal = name, proc, log_path, stop_signal
@@ -151,7 +191,8 @@ def _stop(child, timeout):
 class Run:
     """The processes of one run (see the module's text)."""
 
-    def __init__(self, workdir, stop_timeout=10.0, ready_timeout=30.0):
+    def __init__(self, workdir, stop_timeout=10.0, ready_timeout=30.0, lcm_url=None):
+        """lcm_url: run on that URL (one the caller chose, to watch the run) instead of a private one."""
         self.workdir = workdir
         os.makedirs(workdir, exist_ok=True)
         self.stop_timeout, self.ready_timeout = stop_timeout, ready_timeout
@@ -160,7 +201,7 @@ class Run:
         self._logs = []
         self._ports = []
         self._old_sigterm = None
-        self.port, self.url = self.new_url()
+        self.port, self.url = (port_of(lcm_url), lcm_url) if lcm_url else self.new_url()
 
     def new_url(self):
         """Another private URL for this run (e.g. the plant's side of a fault proxy)."""
@@ -265,28 +306,18 @@ class Run:
         """Waits until a message on channel of this run's URL (or port) satisfies condition(data),
         data being the LCM-encoded message (fingerprint first); returns data. TimeoutError after
         timeout (default ready_timeout) s, LaunchError if a child exits meanwhile."""
-        port = port or self.port
-        timeout = self.ready_timeout if timeout is None else timeout
-        with _Subscriber(port) as sub:
-            deadline = time.monotonic() + timeout
-            while True:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise TimeoutError(f"no message on {channel} (port {port}) as waited for within {timeout:g} s")
-                got = sub.receive(min(left, 0.1))
-                if got is not None and got[0] == channel and condition(got[1]):
-                    return got[1]
-                for name, child in self.children.items():
-                    if child.proc.poll() is not None:
-                        raise LaunchError(f"{name} exited ({child.proc.returncode}) while waiting for {channel}: "
-                                          f"{child.log_tail()}")
+        def check_children():
+            for name, child in self.children.items():
+                if child.proc.poll() is not None:
+                    raise LaunchError(f"{name} exited ({child.proc.returncode}) while waiting for {channel}: "
+                                      f"{child.log_tail()}")
+        return wait_message(port or self.port, channel, condition,
+                            self.ready_timeout if timeout is None else timeout, check_children)
 
     def wait_sequence(self, channel, sequence, timeout=None, port=None):
         """Waits for a peic message (state, command or status: utime and sequence after the
         fingerprint) on channel whose sequence is at least sequence; returns that sequence."""
-        data = self.wait_message(channel, lambda d: len(d) >= 24 and struct.unpack_from(">q", d, 16)[0] >= sequence,
-                                 timeout, port)
-        return struct.unpack_from(">q", data, 16)[0]
+        return sequence_of(self.wait_message(channel, lambda d: _sequence_at_least(d, sequence), timeout, port))
 
     def wait(self, name, timeout=None):
         """Waits for a child to exit; returns its exit status, or None on timeout."""

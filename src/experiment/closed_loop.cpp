@@ -157,28 +157,51 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
   return log;
 }
 
+AbsErrorStats abs_error_stats(const Eigen::VectorXd& t, const Eigen::MatrixXd& e, double t_from, double t_end) {
+  if (t.size() != e.rows())
+    throw Error("abs_error_stats: " + std::to_string(t.size()) + " times for " + std::to_string(e.rows()) + " rows");
+  AbsErrorStats s;
+  const Eigen::Index c = e.cols();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  s.mean.setZero(c);
+  s.std.setZero(c);
+  s.max.setConstant(c, nan);
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    if (!(t[k] >= t_from && t[k] < t_end)) continue;
+    ++s.samples;
+    for (Eigen::Index j = 0; j < c; ++j) {
+      const double a = std::abs(e(k, j));
+      s.mean[j] += a;
+      s.max[j] = s.samples == 1 || a > s.max[j] || std::isnan(a) ? a : s.max[j];
+    }
+  }
+  if (s.samples == 0) {
+    s.mean.setConstant(c, nan);
+    s.std.setConstant(c, nan);
+    return s;
+  }
+  s.mean /= s.samples;
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    if (!(t[k] >= t_from && t[k] < t_end)) continue;
+    for (Eigen::Index j = 0; j < c; ++j) s.std[j] += (std::abs(e(k, j)) - s.mean[j]) * (std::abs(e(k, j)) - s.mean[j]);
+  }
+  s.std = (s.std / s.samples).cwiseSqrt();
+  return s;
+}
+
 ErrorStats error_stats(const RunLog& log, double t_from) {
   ErrorStats s;
-  const int n = log.n, m = log.m;
-  int k0 = 0;
-  while (k0 < log.steps && log.t[k0] < t_from) ++k0;
-  const int K = std::max(0, log.steps - k0);
-  auto stats = [&](const Eigen::MatrixXd& e, Eigen::VectorXd& mean, Eigen::VectorXd& sd, Eigen::VectorXd& mx) {
-    const int c = static_cast<int>(e.cols());
-    mean.setZero(c);
-    sd.setZero(c);
-    mx.setZero(c);
-    if (K == 0) return;
-    const Eigen::MatrixXd a = e.middleRows(k0, K).cwiseAbs();
-    mean = a.colwise().mean().transpose();
-    for (int j = 0; j < c; ++j) sd[j] = std::sqrt((a.col(j).array() - mean[j]).square().mean());
-    mx = a.colwise().maxCoeff().transpose();
-  };
-  const Eigen::MatrixXd ea = log.q_true.leftCols(n) - log.qa_ref;
-  const Eigen::MatrixXd eu = log.q_true.rightCols(m) - log.qe;
-  stats(ea, s.mean_abs_ea, s.std_abs_ea, s.max_abs_ea);
-  stats(eu, s.mean_abs_eu, s.std_abs_eu, s.max_abs_eu);
-  if (K > 0) s.max_abs_qu = log.q_true.middleRows(k0, K).rightCols(m).cwiseAbs().maxCoeff();
+  const int n = log.n, m = log.m, K = log.steps;
+  const Eigen::VectorXd t = log.t.head(K);
+  const AbsErrorStats a = abs_error_stats(t, log.q_true.topRows(K).leftCols(n) - log.qa_ref.topRows(K), t_from);
+  const AbsErrorStats u = abs_error_stats(t, log.q_true.topRows(K).rightCols(m) - log.qe.topRows(K), t_from);
+  s.mean_abs_ea = a.mean;
+  s.std_abs_ea = a.std;
+  s.max_abs_ea = a.max;
+  s.mean_abs_eu = u.mean;
+  s.std_abs_eu = u.std;
+  s.max_abs_eu = u.max;
+  s.max_abs_qu = abs_error_stats(t, log.q_true.topRows(K).rightCols(m), t_from).max.maxCoeff();
   return s;
 }
 

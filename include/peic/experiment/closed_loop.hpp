@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include <memory>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -107,9 +108,20 @@ struct RunSetup {
 RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, control::BalanceController& controller,
                        const RunOptions& opt);
 
+/// Table I's statistics of one error signal: mean, standard deviation (of the population)
+/// and maximum of |e| per column over the rows with t_from <= t < t_end; NaN (undefined)
+/// where no row is in the window. The one implementation: peic_closed_loop, the tests and
+/// peic_experiment (through peic.error_stats) all use it.
+struct AbsErrorStats {
+  Eigen::VectorXd mean, std, max;
+  int samples = 0;
+};
+AbsErrorStats abs_error_stats(const Eigen::VectorXd& t, const Eigen::MatrixXd& e, double t_from,
+                              double t_end = std::numeric_limits<double>::infinity());
+
 /// Mean and standard deviation of |e| per coordinate from t_from on:
 /// e_a = q_a - q_a^d (true angles), e_u = q_u - qhat_u^e (true angle vs the
-/// controller's BEM), as in the paper's Table I.
+/// controller's BEM), as in the paper's Table I (abs_error_stats).
 struct ErrorStats {
   Eigen::VectorXd mean_abs_ea, std_abs_ea, max_abs_ea;
   Eigen::VectorXd mean_abs_eu, std_abs_eu, max_abs_eu;
