@@ -304,7 +304,7 @@ def run(config, out="out/run", *, realtime=False, realtime_policy="preferred", d
         gp_model=None, settle=None, name=None, lcm_url=None, figure=True, video=False, verbosity=progress.NORMAL):
     """One experiment file as two processes over LCM (peic_experiment run): its results.json entry, a dict
     (the statistics, the files it wrote under out, "robot"); with figure, also OUT/LABEL.png."""
-    log = progress.Log(verbosity, stream=sys.stdout)
+    log = progress.Log(verbosity, stream=sys.stdout, stamp=False)
     config = os.path.realpath(config)
     robot, entry = run_one(config, out, mode="realtime" if realtime else "lockstep", duration=duration,
                            plant_model=plant_model, gp_model=gp_model, settle_s=settle, label=name,

@@ -27,7 +27,7 @@ class NotFound(RuntimeError):
 
 def search_path(bin_dirs=()):
     """The directories find() looks in, in order."""
-    dirs = [d for d in ([bin_dirs] if isinstance(bin_dirs, str) else list(bin_dirs)) if d]
+    dirs = [d for d in ([bin_dirs] if isinstance(bin_dirs, str) else list(bin_dirs or ())) if d]
     if os.environ.get("PEIC_BIN_DIR"):
         dirs.append(os.environ["PEIC_BIN_DIR"])
     dirs += [os.path.join(HERE, "bin"), os.path.join(BINARY_DIR, "apps"), os.path.join(BINARY_DIR, "bench")]

@@ -60,15 +60,16 @@ class _NoBar:
 
 
 class Log:
-    """Lines on stderr by level, time-stamped from the start, written above any bar."""
+    """Lines by level (on stream: stderr unless given), time-stamped from the start, written above
+    any bar; the bars go to stderr."""
 
-    def __init__(self, level=NORMAL, name="", stream=None):
-        self.level, self.name, self.stream = level, name, stream or sys.stderr
+    def __init__(self, level=NORMAL, name="", stream=None, stamp=True):
+        self.level, self.name, self.stream, self.stamp = level, name, stream or sys.stderr, stamp
         self.t0 = time.monotonic()
         self._bars = 0
 
     def _write(self, msg):
-        line = f"[{time.monotonic() - self.t0:7.1f} s] {msg}"
+        line = f"[{time.monotonic() - self.t0:7.1f} s] {msg}" if self.stamp else msg
         if self._bars:
             from tqdm import tqdm
             tqdm.write(line, file=self.stream)
@@ -98,5 +99,5 @@ class Log:
                 super().close()
 
         self._bars += 1
-        return Bar(iterable, total=total, desc=desc, unit=unit, file=self.stream, disable=None, dynamic_ncols=True,
+        return Bar(iterable, total=total, desc=desc, unit=unit, file=sys.stderr, disable=None, dynamic_ncols=True,
                    leave=False)

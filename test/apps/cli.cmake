@@ -15,7 +15,7 @@ foreach(t ${_peic_cli_tests})
   add_test(NAME cli.${t}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.py
             --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli.${t} PROPERTIES LABELS integration TIMEOUT 120)
+  set_tests_properties(cli.${t} PROPERTIES LABELS integration TIMEOUT 120 ENVIRONMENT "${PEIC_TEST_PYTHONPATH}")
 endforeach()
 # a real-time run: not on cores shared with other tests
 set_tests_properties(cli.EndOfRun.test_controller_exits_with_the_plant PROPERTIES RUN_SERIAL TRUE)

@@ -17,12 +17,14 @@ import tempfile
 import time
 import unittest
 
+from peic import programs  # PYTHONPATH: the build's package (test/apps/extra.cmake)
+
 ARGS = None
 END_OF_RUN = "the plant ended the run"
 
 
 def tool(name):
-    return os.path.join(ARGS.bin, name)
+    return programs.find(name, ARGS.bin)
 
 
 def config(name):

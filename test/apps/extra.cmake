@@ -5,6 +5,9 @@ if(TARGET model_info_test AND TARGET peic_model_info)
   target_link_libraries(model_info_test PRIVATE nlohmann_json::nlohmann_json)
 endif()
 
+# The Python drivers below import peic (peic.programs, peic.launch) and run apps/peic_experiment:
+# the build tree's package.
+set(PEIC_TEST_PYTHONPATH "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
 # Plant and controller as two processes over LCM (Python unittest driver).
 set(_peic_proc_tests
   Lockstep.test_lockstep_matches_in_process_simulation
@@ -40,7 +43,7 @@ foreach(t ${_peic_proc_tests})
     # real-time cases must not share the 2 cores with other tests
     set_tests_properties(processes.${t} PROPERTIES RUN_SERIAL TRUE)
   endif()
-  set_tests_properties(processes.${t} PROPERTIES LABELS "${_labels}" TIMEOUT 180)
+  set_tests_properties(processes.${t} PROPERTIES LABELS "${_labels}" TIMEOUT 180 ENVIRONMENT "${PEIC_TEST_PYTHONPATH}")
 endforeach()
 
 
@@ -49,7 +52,8 @@ endforeach()
 add_test(NAME experiment.paper_orderings_15s
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/experiment_test.py
           --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} --duration 15)
-set_tests_properties(experiment.paper_orderings_15s PROPERTIES LABELS "experiment;integration" TIMEOUT 900)
+set_tests_properties(experiment.paper_orderings_15s PROPERTIES LABELS "experiment;integration" TIMEOUT 900
+  ENVIRONMENT "${PEIC_TEST_PYTHONPATH}")
 
 # peic_closed_loop's stall options refuse malformed values with a usage error.
 foreach(_bad "1,x,2" "1,3" "-1,3,7" "1,3,7,9")
@@ -78,7 +82,7 @@ foreach(t test_two_seconds_give_their_frames_and_the_robot_moves_in_each test_a_
   add_test(NAME replay.${t}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/replay_test.py
             --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} Replay.${t})
-  set_tests_properties(replay.${t} PROPERTIES LABELS integration TIMEOUT 300)
+  set_tests_properties(replay.${t} PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT "${PEIC_TEST_PYTHONPATH}")
 endforeach()
 
 # Robots described as data (test/data/robots/): the programs run them unchanged.
@@ -90,8 +94,9 @@ foreach(t cartpole_physical_eic_tracks_and_balances_20s pendubot_physical_eic_tr
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/robots_test.py
             --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} RobotAsData.test_${t})
   if(t MATCHES "^no_source")
-    set_tests_properties(robots.${t} PROPERTIES LABELS unit TIMEOUT 60)
+    set_tests_properties(robots.${t} PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT "${PEIC_TEST_PYTHONPATH}")
   else()
-    set_tests_properties(robots.${t} PROPERTIES LABELS "stability;integration" TIMEOUT 900)
+    set_tests_properties(robots.${t} PROPERTIES LABELS "stability;integration" TIMEOUT 900
+      ENVIRONMENT "${PEIC_TEST_PYTHONPATH}")
   endif()
 endforeach()

@@ -21,12 +21,14 @@ import unittest
 
 import numpy as np
 
+from peic import programs  # PYTHONPATH: the build's package (test/apps/extra.cmake)
+
 ARGS = None
 W, H, FPS = 320, 240, 30
 
 
 def tool(name):
-    return os.path.join(ARGS.bin, name)
+    return programs.find(name, ARGS.bin)
 
 
 def experiment(*args):

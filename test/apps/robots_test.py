@@ -22,13 +22,15 @@ import sys
 import tempfile
 import unittest
 
+from peic import programs  # PYTHONPATH: the build's package (test/apps/extra.cmake)
+
 ARGS = None
 ROBOTS = ("cartpole", "pendubot")
 STATS_FROM = 3.0
 
 
 def tool(name):
-    return os.path.join(ARGS.bin, name)
+    return programs.find(name, ARGS.bin)
 
 
 def robot_dir(robot):
@@ -151,7 +153,8 @@ class RobotAsData(unittest.TestCase):
                         if out.startswith("$ "):
                             break
                         shown.append(out)
-                    cmd = line[2:].replace("/tmp/cartpole", work).replace("build/apps", ARGS.bin)
+                    cmd = line[2:].replace("/tmp/cartpole", work).replace("build/apps", ARGS.bin).replace(
+                        "build/python", os.path.join(ARGS.bin, "..", "python"))
                     p = subprocess.run(cmd, shell=True, cwd=ARGS.repo, capture_output=True, text=True, timeout=900)
                     self.assertEqual(p.returncode, 0, f"{line}\n{p.stdout}{p.stderr}")
                     printed = (p.stdout + p.stderr).splitlines()

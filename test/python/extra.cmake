@@ -22,3 +22,26 @@ foreach(t an_lcm_log_and_the_in_process_run_give_the_same_model a_csv_with_a_gap
   set_tests_properties(python.learn_from_log.${t} PROPERTIES LABELS integration TIMEOUT 600
     ENVIRONMENT "PYTHONPATH=${PEIC_PYTHON_DIR};PEIC_BIN_DIR=${PROJECT_BINARY_DIR}/apps;PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
+# peic.GaussianProcess (scikit-learn's estimator checks, GaussianProcessRegressor to 1e-9) and
+# peic.Plant (a loop closed in Python equals run_closed_loop)
+foreach(t scikit_learn_estimator_checks exact_gp_equals_gaussian_process_regressor_with_the_same_kernel
+          clone_pickle_pipeline_and_cross_validation sparse_fits_and_two_outputs bad_parameters_say_what_is_wrong
+          a_loop_closed_in_python_equals_run_closed_loop plant_of_a_robot_file_and_bad_input)
+  add_test(NAME python.estimator.${t}
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_estimator.py
+            -k test_${t})
+  set_tests_properties(python.estimator.${t} PROPERTIES LABELS unit TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PEIC_PYTHON_DIR};PEIC_BIN_DIR=${PROJECT_BINARY_DIR}/apps;PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
+# Live views: the printed LCM URL, --lcm-url, scripts/lcm-spy
+set(_live a_subscriber_attaches_to_a_live_run_through_the_printed_url lcm_url_runs_on_the_given_url_and_prints_it)
+if(PEIC_BUILD_JAVA)
+  list(APPEND _live lcm_spy_starts_on_this_java_with_peics_jar)
+endif()
+foreach(t ${_live})
+  add_test(NAME python.live_view.${t}
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_live_view.py
+            -k test_${t})
+  set_tests_properties(python.live_view.${t} PROPERTIES LABELS integration TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PEIC_PYTHON_DIR};PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR};PEIC_LCM_TYPES_JAR=${PEIC_LCM_TYPES_JAR}")
+endforeach()

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 import peic
+import peic.programs
 
 REPO = os.environ["PEIC_SOURCE_DIR"]
 BIN = os.environ["PEIC_BIN_DIR"]
@@ -29,7 +30,7 @@ GP_DATA = os.path.join(REPO, "test", "data", "gp")
 
 
 def tool(name):
-    return os.path.join(BIN, name)
+    return peic.programs.find(name, BIN)
 
 
 def read_csv(path):
