@@ -28,5 +28,22 @@ add_custom_target(peic_python_sources ALL
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${PEIC_PYTHON_SOURCES} ${PEIC_PYTHON_DIR}/peic/
   COMMENT "peic: the Python package in ${PEIC_PYTHON_DIR}/peic")
 add_dependencies(peic_python peic_python_sources)
+# _peic.pyi beside the module (mypy's stubgen, Debian python3-mypy): the package is typed (py.typed).
+# Debian's interpreter, as the scripts and tests use it (python3-* packages are for it).
+find_program(PEIC_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT PEIC_PYTHON3)
+  set(PEIC_PYTHON3 ${Python3_EXECUTABLE})
+endif()
+execute_process(COMMAND ${PEIC_PYTHON3} -c "import mypy.stubgen" RESULT_VARIABLE _no_stubgen OUTPUT_QUIET ERROR_QUIET)
+if(_no_stubgen)
+  message(WARNING "mypy's stubgen not found (Debian package python3-mypy, scripts/setup): peic._peic gets no .pyi")
+else()
+  add_custom_command(TARGET peic_python POST_BUILD
+    COMMAND ${PEIC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/make_stubs.py ${PEIC_PYTHON_DIR}/peic
+    COMMENT "peic: type stubs ${PEIC_PYTHON_DIR}/peic/_peic.pyi (stubgen)")
+endif()
 
 install(TARGETS peic_python LIBRARY DESTINATION lib/python3/dist-packages/peic)
+if(NOT _no_stubgen)
+  install(FILES ${PEIC_PYTHON_DIR}/peic/_peic.pyi DESTINATION lib/python3/dist-packages/peic)
+endif()

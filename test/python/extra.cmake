@@ -45,3 +45,8 @@ foreach(t ${_live})
   set_tests_properties(python.live_view.${t} PROPERTIES LABELS integration TIMEOUT 300
     ENVIRONMENT "PYTHONPATH=${PEIC_PYTHON_DIR};PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR};PEIC_LCM_TYPES_JAR=${PEIC_LCM_TYPES_JAR}")
 endforeach()
+# pip install . into a fresh venv (offline, Debian's setuptools), used from elsewhere; its stubs read by mypy
+add_test(NAME python.pip_install_into_a_fresh_venv_works_offline_and_from_anywhere
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_install.py)
+set_tests_properties(python.pip_install_into_a_fresh_venv_works_offline_and_from_anywhere PROPERTIES
+  LABELS install TIMEOUT 1200 ENVIRONMENT "PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR};PEIC_BUILD_DIR=${PROJECT_BINARY_DIR}")
