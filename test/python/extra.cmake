@@ -50,3 +50,11 @@ add_test(NAME python.pip_install_into_a_fresh_venv_works_offline_and_from_anywhe
   COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_install.py)
 set_tests_properties(python.pip_install_into_a_fresh_venv_works_offline_and_from_anywhere PROPERTIES
   LABELS install TIMEOUT 1200 ENVIRONMENT "PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR};PEIC_BUILD_DIR=${PROJECT_BINARY_DIR}")
+# examples/*.ipynb executed with nbclient (python3-nbclient, python3-ipykernel), their outputs checked
+foreach(t table_i_notebook new_robot_notebook gp_vs_sklearn_notebook)
+  add_test(NAME python.examples.${t}
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_notebooks.py
+            -k test_${t})
+  set_tests_properties(python.examples.${t} PROPERTIES LABELS integration TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${PEIC_PYTHON_DIR};PEIC_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYDEVD_DISABLE_FILE_VALIDATION=1")
+endforeach()
