@@ -1,7 +1,6 @@
-"""README "Python": the example runs as written (from the repository root, its /tmp/ files in a
-fresh directory) and prints what the README shows: exactly for the model-based run (no GP: the
-same on any x86-64 host), within 20 % for the GP-EIC (its GP kernels are chosen for the CPU and
-differ by rounding, README "Results")."""
+"""README "Python": every example runs as written (from the repository root, its /tmp/ files in a
+fresh directory) and prints what the README shows: exactly but for the GP-EIC's figure, within
+20 % (its GP kernels are chosen for the CPU and differ by rounding, README "Results")."""
 import os
 import pathlib
 import re
@@ -11,11 +10,25 @@ import sys
 REPO = os.environ["PEIC_SOURCE_DIR"]
 
 
-def test_readme_python_example_runs_as_written(tmp_path):
+def examples():
+    """(code, shown output) of each python block of the section and the output block after it."""
     text = pathlib.Path(REPO, "README.md").read_text()
     section = text.split("\n## Python\n", 1)[1].split("\n## ", 1)[0]
-    code = section.split("```python\n", 1)[1].split("```", 1)[0]
-    shown = section.split("```python\n", 1)[1].split("```", 1)[1].split("```\n", 1)[1].split("```", 1)[0]
+    for block in section.split("```python\n")[1:]:
+        code, rest = block.split("```", 1)
+        yield code, rest.split("```\n", 1)[1].split("```", 1)[0]
+
+
+def test_readme_python_example_runs_as_written(tmp_path):
+    blocks = list(examples())
+    assert len(blocks) == 2
+    for code, shown in blocks:
+        check(code, shown, tmp_path)
+    assert (tmp_path / "furuta_e1.png").stat().st_size > 10000
+    assert (tmp_path / "furuta_n1.gpm").exists()
+
+
+def check(code, shown, tmp_path):
     p = subprocess.run([sys.executable, "-c", code.replace("/tmp/", f"{tmp_path}/")], cwd=REPO,
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
@@ -29,5 +42,3 @@ def test_readme_python_example_runs_as_written(tmp_path):
             assert w.split(":")[0] == g.split(":")[0] and abs(b - a) <= 0.2 * a, (w, g)
         else:
             assert g == w
-    assert (tmp_path / "furuta_e1.png").stat().st_size > 10000
-    assert (tmp_path / "furuta_n1.gpm").exists()
