@@ -5,6 +5,7 @@ set(_peic_cli_tests
   Usage.test_repeated_single_value_option_is_refused
   Usage.test_unknown_option_is_refused
   Usage.test_help_exits_0_on_stdout
+  Usage.test_every_program_takes_quiet_and_verbose
   Usage.test_excluded_and_checked_values_are_usage_errors
   Json.test_quote_and_backslash_in_the_config_name_round_trip
   Json.test_no_state_gives_strict_json_with_nulls

@@ -183,6 +183,47 @@ class Usage(unittest.TestCase):
                     if name in ("peic_plant", "peic_controller", "peic_lcm_fault_proxy"):
                         self.assertIn("--ready-file", r.stdout)
 
+    def test_every_program_takes_quiet_and_verbose(self):
+        # the C++ programs (cli::App) and the Python ones (peic.progress) alike
+        scripts = [[sys.executable, os.path.join(ARGS.repo, *p)] for p in
+                   (("apps", "peic_experiment"), ("scripts", "soak"), ("scripts", "plant-sweep"), ("bench", "loop"))]
+        with tempfile.TemporaryDirectory() as tmp:
+            commands = [[tool(name)] for name in programs(tmp)] + scripts + [[os.path.join(ARGS.repo, "scripts",
+                                                                                          "stall-sweep")]]
+        for cmd in commands:
+            with self.subTest(program=cmd[-1]):
+                r = subprocess.run(cmd + ["--help"], capture_output=True, text=True, timeout=60)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                for flag in ("-q", "--quiet", "-v", "--verbose"):
+                    self.assertIn(flag, r.stdout)
+        line = self.run_usage("peic_plant", ["--config", config("furuta_eic_physical.yaml"), "-q", "-v"])
+        self.assertIn("excludes", line)
+        r = subprocess.run(scripts[0] + ["run", config("furuta_eic_physical.yaml"), "-q", "-v"], capture_output=True,
+                           text=True, timeout=60)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("not allowed with argument", r.stderr)
+        # a real run: errors only with -q, progress lines without, each command line with -v
+        with tempfile.TemporaryDirectory() as tmp:
+            out = {}
+            for flag in ("-q", None, "-v"):
+                r = subprocess.run([tool("peic_learn"), "--config", config("furuta_eic_gp_n1.yaml"), "--duration", "8",
+                                    "--out", os.path.join(tmp, "m.gpm"), "--max-validation-error", "1e9"]
+                                   + ([flag] if flag else []), capture_output=True, text=True, timeout=300)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                out[flag] = r.stderr
+            self.assertEqual(out["-q"], "")
+            self.assertIn("peic_learn: collection", out[None])
+            for flag in ("-q", None, "-v"):
+                r = subprocess.run(scripts[0] + ["run", config("furuta_eic_physical.yaml"), "--duration", "0.5",
+                                                 "--out", tmp] + ([flag] if flag else []),
+                                   capture_output=True, text=True, timeout=120)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                out[flag] = r.stdout + r.stderr
+            self.assertEqual(out["-q"], "")
+            self.assertIn("LCM URL", out[None])
+            self.assertNotIn("peic_controller --config", out[None])
+            self.assertIn("peic_controller --config", out["-v"])
+
     def test_excluded_and_checked_values_are_usage_errors(self):
         cfg = config("furuta_eic_physical.yaml")
         for name, args, expect in (
