@@ -20,3 +20,5 @@ foreach(t ${_peic_cli_tests})
 endforeach()
 # a real-time run: not on cores shared with other tests
 set_tests_properties(cli.EndOfRun.test_controller_exits_with_the_plant PROPERTIES RUN_SERIAL TRUE)
+# sixteen programs' --help, three runs and two more programs (about 40 s idle)
+set_tests_properties(cli.Usage.test_every_program_takes_quiet_and_verbose PROPERTIES TIMEOUT 600)

@@ -17,14 +17,14 @@ import tempfile
 import time
 import unittest
 
-from peic import programs  # PYTHONPATH: the build's package (test/apps/extra.cmake)
+from peic import programs as peic_programs  # PYTHONPATH: the build's package (test/apps/extra.cmake)
 
 ARGS = None
 END_OF_RUN = "the plant ended the run"
 
 
 def tool(name):
-    return programs.find(name, ARGS.bin)
+    return peic_programs.find(name, ARGS.bin)
 
 
 def config(name):
@@ -192,7 +192,8 @@ class Usage(unittest.TestCase):
                                                                                           "stall-sweep")]]
         for cmd in commands:
             with self.subTest(program=cmd[-1]):
-                r = subprocess.run(cmd + ["--help"], capture_output=True, text=True, timeout=60)
+                sub = ["run"] if cmd[-1].endswith("peic_experiment") else []  # its commands take them
+                r = subprocess.run(cmd + sub + ["--help"], capture_output=True, text=True, timeout=60)
                 self.assertEqual(r.returncode, 0, r.stderr)
                 for flag in ("-q", "--quiet", "-v", "--verbose"):
                     self.assertIn(flag, r.stdout)
@@ -202,19 +203,11 @@ class Usage(unittest.TestCase):
                            text=True, timeout=60)
         self.assertEqual(r.returncode, 2, r.stderr)
         self.assertIn("not allowed with argument", r.stderr)
-        # a real run: errors only with -q, progress lines without, each command line with -v
+        # real runs: errors only with -q, progress and summary lines without, the details with -v
         with tempfile.TemporaryDirectory() as tmp:
             out = {}
             for flag in ("-q", None, "-v"):
-                r = subprocess.run([tool("peic_learn"), "--config", config("furuta_eic_gp_n1.yaml"), "--duration", "8",
-                                    "--out", os.path.join(tmp, "m.gpm"), "--max-validation-error", "1e9"]
-                                   + ([flag] if flag else []), capture_output=True, text=True, timeout=300)
-                self.assertEqual(r.returncode, 0, r.stderr)
-                out[flag] = r.stderr
-            self.assertEqual(out["-q"], "")
-            self.assertIn("peic_learn: collection", out[None])
-            for flag in ("-q", None, "-v"):
-                r = subprocess.run(scripts[0] + ["run", config("furuta_eic_physical.yaml"), "--duration", "0.5",
+                r = subprocess.run(scripts[0] + ["run", config("furuta_eic_physical.yaml"), "--duration", "4",
                                                  "--out", tmp] + ([flag] if flag else []),
                                    capture_output=True, text=True, timeout=120)
                 self.assertEqual(r.returncode, 0, r.stderr)
@@ -223,6 +216,16 @@ class Usage(unittest.TestCase):
             self.assertIn("LCM URL", out[None])
             self.assertNotIn("peic_controller --config", out[None])
             self.assertIn("peic_controller --config", out["-v"])
+            bound = [tool("peic_error_bound"), "--config", config("furuta_eic_physical.yaml"), "--run",
+                     os.path.join(tmp, "furuta_eic_physical.csv"), "--settle", "0", "--out",
+                     os.path.join(tmp, "b.json"), "--out-csv", os.path.join(tmp, "b.csv")]
+            train = [tool("peic_gp"), "train", "--data", os.path.join(ARGS.repo, "test", "data", "gp", "sk2d_train.csv"),
+                     "--x", "q,qd", "--y", "ha", "--out", os.path.join(tmp, "m.gpm"), "--restarts", "1"]
+            for cmd, flag, printed in ((bound, "-q", False), (bound, None, True), (train, None, False),
+                                       (train, "-v", True)):
+                r = subprocess.run(cmd + ([flag] if flag else []), capture_output=True, text=True, timeout=120)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                self.assertEqual(bool(r.stdout + r.stderr), printed, f"{cmd[0]} {flag}: {r.stdout}{r.stderr}")
 
     def test_excluded_and_checked_values_are_usage_errors(self):
         cfg = config("furuta_eic_physical.yaml")
