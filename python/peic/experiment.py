@@ -314,9 +314,9 @@ def run(config, out="out/run", *, realtime=False, realtime_policy="preferred", d
     if figure:
         written.append(os.path.join(out, f"{entry['label']}.png"))
         peic_figures.run_figure(out, entry, written[-1])
-    if video:
-        written.append(write_video(out, entry["label"]))
     log(f"peic_experiment: wrote {' and '.join(written)}")
+    if video:
+        log(f"peic_experiment: wrote {write_video(out, entry['label'])}")
     return dict(entry, robot=robot)
 
 
