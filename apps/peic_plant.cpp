@@ -179,7 +179,8 @@ int main(int argc, char** argv) {
     // commands do not wait behind ordinary processes (measured: round trip p99 6.8 ms and
     // the leg falling with two busy loops beside a run while the receive thread was SCHED_OTHER).
     node.start();
-    std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_plant: %s, %s, %d joints, %.0f Hz, %d substeps of %.4g s, %lld periods\n",
                  cfg.run.robot.c_str(), realtime ? "realtime" : "lockstep", N, cfg.run.rate_hz, substeps,
                  plant.timestep(), static_cast<long long>(periods));
     if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_plant");
@@ -206,7 +207,8 @@ int main(int argc, char** argv) {
     }
     if (!truth_csv.empty()) records.write_truth_csv(truth_csv);
     const auto& c = link.counters();
-    std::fprintf(stderr, "peic_plant: done: %lld commands applied, %lld periods with the watchdog's zero input, "
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_plant: done: %lld commands applied, %lld periods with the watchdog's zero input, "
                  "%llu malformed and %llu non-finite commands dropped\n",
                  static_cast<long long>(report.commands_applied), static_cast<long long>(report.watchdog_periods),
                  static_cast<unsigned long long>(c.malformed.load()), static_cast<unsigned long long>(c.non_finite.load()));

@@ -145,6 +145,10 @@ App::App(const std::string& name, const std::string& usage, const std::string& f
   formatter(fmt);
   set_help_flag("-h,--help", "this text");
   set_version_flag("--version", version_line(name), "the program's name, peic's version and source revision");
+  // every program's -q / -v (peic.progress gives the Python programs the same meaning)
+  CLI::Option* q = add_flag("-q,--quiet", "errors only: no progress, event or summary lines on stderr");
+  add_flag("-v,--verbose", "also the details on stderr (what is done, step by step)")->excludes(q);
+  fallthrough();  // a subcommand's command line takes them too
   this->footer(footer);
 }
 
@@ -152,10 +156,17 @@ std::string version_line(const std::string& program) {
   return program + " (peic " + peic::version() + ", source " + peic::source_revision() + ")";
 }
 
+namespace {
+int g_verbosity = 1;
+}
+
+int verbosity() { return g_verbosity; }
+
 void App::parse_or_exit(int argc, char** argv) {
   refuse_repeats(*this);
   try {
     parse(argc, argv);
+    g_verbosity = get_option("--quiet")->count() > 0 ? 0 : get_option("--verbose")->count() > 0 ? 2 : 1;
   } catch (const CLI::CallForVersion& e) {  // --version
     std::cout << e.what() << "\n";
     std::exit(0);

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "common/cli.hpp"
 #include "common/lcm_cli.hpp"
 #include "peic/core/error.hpp"
 
@@ -57,6 +58,7 @@ void PlantRecords::period_done(std::int64_t k) noexcept {
 }
 
 void PlantRecords::event(rt::PlantEvent e, std::int64_t k, std::int64_t ns) noexcept {
+  if (cli::verbosity() < 1) return;  // -q: errors only
   switch (e) {
     case rt::PlantEvent::kWatchdogTrip:
       std::fprintf(stderr, "peic_plant: no command for %.0f ms: input set to zero\n", ns * 1e-6);

@@ -323,7 +323,8 @@ int main(int argc, char** argv) {
     ro.fifo_priority = run.realtime.plant.priority;
     ro.cpu = run.realtime.plant.cpu;
     const peic::rt::RealtimeStatus rs = peic::rt::configure_realtime(ro);
-    std::fprintf(stderr, "peic_device_driver: %s\n", rs.message.c_str());
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_device_driver: %s\n", rs.message.c_str());
     if (!rs.ok) return 1;
     node.start();  // after configure_realtime: the receive threads inherit SCHED_FIFO
     robot.start();
@@ -331,7 +332,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "peic_device_driver: error: no answer from a device on %s within 2 s\n", port.c_str());
       return 5;
     }
-    std::fprintf(stderr, "peic_device_driver: %s on %s, %d joints, %.0f Hz, %lld periods\n", rd.robot.c_str(),
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_device_driver: %s on %s, %d joints, %.0f Hz, %lld periods\n", rd.robot.c_str(),
                  port.c_str(), N, run.rate_hz, static_cast<long long>(lo.periods));
     if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_device_driver");
 
@@ -366,7 +368,8 @@ int main(int argc, char** argv) {
       j["exit_reason"] = exit_reason;
       peic::cli::write_json_file(summary, j);
     }
-    std::fprintf(stderr,
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr,
                  "peic_device_driver: %s: %lld periods, %llu readings, %lld missed, %lld sensor faults, "
                  "%llu frames dropped (CRC), %llu late, %lld watchdog periods\n",
                  exit_reason, static_cast<long long>(report.periods_run), static_cast<unsigned long long>(c.replies),

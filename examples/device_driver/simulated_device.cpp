@@ -244,12 +244,15 @@ int main(int argc, char** argv) {
     ro.policy = peic::rt::parse_realtime_policy(rt_policy);
     ro.fifo_priority = cfg.run.realtime.plant.priority;
     const peic::rt::RealtimeStatus rs = peic::rt::configure_realtime(ro);
-    std::fprintf(stderr, "peic_simulated_device: %s\n", rs.message.c_str());
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_simulated_device: %s\n", rs.message.c_str());
     if (!rs.ok) return 1;
     std::thread port_thread(serve);  // after configure_realtime: SCHED_FIFO too
     write_text_file(port_file, slave_path + "\n");
     if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_simulated_device");
-    std::fprintf(stderr, "peic_simulated_device: %s on %s, waiting for the host\n", rd.robot.c_str(), slave_path.c_str());
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr, "peic_simulated_device: %s on %s, waiting for the host\n", rd.robot.c_str(),
+                   slave_path.c_str());
 
     // The physics: one MJCF step at a time on the robot's clock, the newest amplifier value
     // held over each (zero when none came for the amplifier's watchdog time).
@@ -290,7 +293,8 @@ int main(int argc, char** argv) {
         if (!diverge_reason.empty()) {
           diverged = true;
           diverge_time = (k + 1) * plant.timestep();
-          std::fprintf(stderr, "peic_simulated_device: diverged at t = %.3f s: %s\n", diverge_time,
+          if (peic::cli::verbosity() >= 1)
+            std::fprintf(stderr, "peic_simulated_device: diverged at t = %.3f s: %s\n", diverge_time,
                        diverge_reason.c_str());
         }
       }
@@ -301,7 +305,8 @@ int main(int argc, char** argv) {
     if (slave >= 0) ::close(slave);
     const bool ended_by_host = hung_up.load();
     const double ran_s = k * plant.timestep();
-    std::fprintf(stderr,
+    if (peic::cli::verbosity() >= 1)
+      std::fprintf(stderr,
                  "peic_simulated_device: %.3f s of robot time%s; %llu requests, %llu replies, %llu corrupted, "
                  "%llu amplifier frames, %llu broken frames from the host\n",
                  ran_s, ended_by_host ? ", until the host closed the port" : "", static_cast<unsigned long long>(requests),
