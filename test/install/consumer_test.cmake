@@ -29,7 +29,10 @@ foreach(c ${_mujoco_configs})
   get_filename_component(d ${c} DIRECTORY)
   list(APPEND ignore_path ${d})
 endforeach()
-string(REPLACE ";" "\\;" ignore_path_arg "${ignore_path}")
+# an initial cache for the core consumer (a list on a command line would be split on its way)
+set(hide_cache ${WORK_DIR}/hide.cmake)
+file(WRITE ${hide_cache} "set(CMAKE_IGNORE_PATH \"${ignore_path}\" CACHE STRING \"\")\n"
+                         "set(CMAKE_DISABLE_FIND_PACKAGE_OpenGL ON CACHE BOOL \"\")\n")
 execute_process(COMMAND pkg-config --variable pc_path pkg-config OUTPUT_VARIABLE pc_path
   OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE rc)
 if(rc)
@@ -74,7 +77,7 @@ set(core_build ${WORK_DIR}/core)
 run_checked("configuring the core consumer (MuJoCo, EGL, LCM hidden)"
   ${hide_env} ${CMAKE_COMMAND} -S ${CONSUMER_SOURCE_DIR} -B ${core_build} -G ${CMAKE_GENERATOR}
     -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix} -DPEIC_CONSUMER_COMPONENTS=core
-    -DPEIC_CONSUMER_EXPECT_HIDDEN=ON "-DCMAKE_IGNORE_PATH=${ignore_path_arg}" -DCMAKE_DISABLE_FIND_PACKAGE_OpenGL=ON)
+    -DPEIC_CONSUMER_EXPECT_HIDDEN=ON -C ${hide_cache})
 run_checked("building the core consumer" ${hide_env} ${CMAKE_COMMAND} --build ${core_build})
 foreach(demo firmware_demo loop_demo)
   check_links_core_only(${core_build}/${demo})
@@ -97,7 +100,7 @@ message(STATUS "firmware_demo (pkg-config peic): ${out}")
 file(STRINGS ${prefix}/${CMAKE_INSTALL_LIBDIR}/cmake/peic/peicConfig.cmake _installed REGEX "^set\\(_peic_installed ")
 string(REGEX REPLACE "^set\\(_peic_installed (.*)\\)$" "\\1" components "${_installed}")
 string(REPLACE " " ";" components "${components}")
-string(REPLACE ";" "\\;" components_arg "${components}")
+string(REPLACE ";" "," components_arg "${components}")  # a list would be split on its way through run_checked
 run_checked("configuring the consumer of every component (${components})"
   ${CMAKE_COMMAND} -S ${CONSUMER_SOURCE_DIR} -B ${WORK_DIR}/all -G ${CMAKE_GENERATOR} -DCMAKE_BUILD_TYPE=Release
     -DCMAKE_PREFIX_PATH=${prefix} "-DPEIC_CONSUMER_COMPONENTS=${components_arg}")

@@ -2,7 +2,8 @@
 # PEIC_CONSUMER_COMPONENTS) every component, and compiles every public header of each.
 cmake_minimum_required(VERSION 3.22)
 project(peic_firmware_demo LANGUAGES CXX)
-set(PEIC_CONSUMER_COMPONENTS "core" CACHE STRING "the peic components to find")
+set(PEIC_CONSUMER_COMPONENTS "core" CACHE STRING "the peic components to find (comma-separated)")
+string(REPLACE "," ";" PEIC_CONSUMER_COMPONENTS "${PEIC_CONSUMER_COMPONENTS}")
 option(PEIC_CONSUMER_EXPECT_HIDDEN "fail unless MuJoCo, EGL and LCM are out of this project's reach" OFF)
 find_package(peic 0.1 REQUIRED COMPONENTS ${PEIC_CONSUMER_COMPONENTS})
 foreach(_c ${PEIC_CONSUMER_COMPONENTS})
