@@ -273,9 +273,10 @@ struct Observation {
 /// The plant side of an experiment file (or of a robot file at a given rate): the MuJoCo plant
 /// and its sensors, stepped one control period at a time exactly as run_closed_loop steps them
 /// (zero-order hold of u over the period's physics substeps, then a sensor sample).
-class Plant {
+/// (PyPlant: the Python class peic.Plant; peic::Plant is the C++ plant interface behind it.)
+class PyPlant {
  public:
-  Plant(const std::string& file, const std::string& plant_model, std::optional<double> rate_hz,
+  PyPlant(const std::string& file, const std::string& plant_model, std::optional<double> rate_hz,
         const std::string& repo_arg)
       : setup_(plant_setup(file, rate_hz)),
         plant_(sim::make_plant(with_model(setup_, plant_model), cli::data_root(repo_arg))),
@@ -606,7 +607,7 @@ PYBIND11_MODULE(_peic, m) {
       .def("__repr__", [](const Observation& o) {
         return "<peic.Observation t=" + std::to_string(o.t) + (o.failed ? " failed: " + o.fail_reason : "") + ">";
       });
-  py::class_<Plant>(m, "Plant",
+  py::class_<PyPlant>(m, "Plant",
                     "The MuJoCo plant of an experiment file (its plant part: MJCF, sensors, rate, initial\n"
                     "state) or of a robot file at rate_hz, stepped one control period at a time as\n"
                     "run_closed_loop and peic_plant --lockstep step it. A loop closed in Python:\n"
@@ -616,21 +617,21 @@ PYBIND11_MODULE(_peic, m) {
       .def(py::init<const std::string&, const std::string&, std::optional<double>, const std::string&>(),
            py::arg("file"), py::kw_only(), py::arg("plant_model") = "", py::arg("rate_hz") = py::none(),
            py::arg("repo") = "")
-      .def("reset", &Plant::reset, py::return_value_policy::copy,
+      .def("reset", &PyPlant::reset, py::return_value_policy::copy,
            "Rest at the initial state, time 0; returns the first observation.")
-      .def("step", &Plant::step, py::arg("u"), py::return_value_policy::copy,
+      .def("step", &PyPlant::step, py::arg("u"), py::return_value_policy::copy,
            "Holds u (model units, n entries) over one control period; returns the observation after it.")
-      .def_property_readonly("observation", &Plant::last, py::return_value_policy::copy)
-      .def_property_readonly("n", [](const Plant& p) { return p.run_setup().n; })
-      .def_property_readonly("m", [](const Plant& p) { return p.run_setup().m; })
-      .def_property_readonly("rate_hz", [](const Plant& p) { return p.setup().run.rate_hz; })
-      .def_property_readonly("duration_s", [](const Plant& p) { return p.setup().run.duration_s; },
+      .def_property_readonly("observation", &PyPlant::last, py::return_value_policy::copy)
+      .def_property_readonly("n", [](const PyPlant& p) { return p.run_setup().n; })
+      .def_property_readonly("m", [](const PyPlant& p) { return p.run_setup().m; })
+      .def_property_readonly("rate_hz", [](const PyPlant& p) { return p.setup().run.rate_hz; })
+      .def_property_readonly("duration_s", [](const PyPlant& p) { return p.setup().run.duration_s; },
                              "The experiment file's run duration (what run_closed_loop runs).")
-      .def_property_readonly("substeps", [](const Plant& p) { return p.run_setup().substeps; })
-      .def_property_readonly("timestep", [](const Plant& p) { return p.plant().timestep(); })
-      .def_property_readonly("joints", [](const Plant& p) { return p.setup().run.description.joints; })
+      .def_property_readonly("substeps", [](const PyPlant& p) { return p.run_setup().substeps; })
+      .def_property_readonly("timestep", [](const PyPlant& p) { return p.plant().timestep(); })
+      .def_property_readonly("joints", [](const PyPlant& p) { return p.setup().run.description.joints; })
       .def_property_readonly("input_limits",
-                             [](const Plant& p) {
+                             [](const PyPlant& p) {
                                std::vector<double> l;
                                for (int i = 0; i < p.plant().num_inputs(); ++i) l.push_back(p.plant().input_limit(i));
                                return l;

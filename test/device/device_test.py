@@ -19,13 +19,13 @@ import tempfile
 import unittest
 
 ARGS = None
-launch = None  # peic.launch, imported from --repo
+from peic import launch, programs  # noqa: E402 (PYTHONPATH: the build's package, test/device/extra.cmake)
 RATE = 400.0
 PERIOD_MS = 1e3 / RATE
 
 
 def tool(name):
-    return os.path.join(ARGS.bin, name)
+    return programs.find(name, ARGS.bin)
 
 
 def config(name):
@@ -206,6 +206,4 @@ if __name__ == "__main__":
     ap.add_argument("--bin", required=True)
     ap.add_argument("--repo", required=True)
     ARGS, rest = ap.parse_known_args()
-    sys.path.insert(0, os.path.join(ARGS.repo, "python"))
-    from peic import launch  # noqa: E402
     unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
