@@ -176,7 +176,6 @@ class SerialRobot final : public peic::rt::Device {
   void receive() noexcept {
     using namespace peic::device;
     std::uint8_t buf[512];
-    Frame f;
     while (running_.load(std::memory_order_relaxed)) {
       const int w = port_.wait_readable(peic::rt::monotonic_ns() + 20'000'000);
       int got = w > 0 ? port_.read(buf, sizeof buf) : 0;
@@ -185,12 +184,12 @@ class SerialRobot final : public peic::rt::Device {
         arrived_.ring();
         return;
       }
-      reader_.feed(buf, got);
-      while (reader_.next(f))
+      reader_.feed_each(buf, got, [this](const Frame& f) {
         if (f.type == kReading) {
           replies_.write(f);
           arrived_.ring();
         }
+      });
     }
   }
 
@@ -231,7 +230,7 @@ int main(int argc, char** argv) {
   app.add_option("--config", config, "experiment config (robot, rate, duration, safety:, realtime:)")
       ->required()
       ->option_text("FILE");
-  app.add_option("--port", port, "the device's serial port (/dev/ttyACM0, a pseudo-terminal)")
+  app.add_option("--port", port, "the device's serial port (/dev/ttyACM0, a pseudo-terminal) or UNIX socket")
       ->required()
       ->option_text("TTY");
   app.add_option("--counts-per-rev", counts_text,

@@ -2,6 +2,9 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
 #include <termios.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -123,7 +126,51 @@ bool make_raw(int fd) noexcept {
   return tcsetattr(fd, TCSANOW, &t) == 0;
 }
 
+namespace {
+bool is_socket(int fd) noexcept {
+  struct stat st {};
+  return ::fstat(fd, &st) == 0 && S_ISSOCK(st.st_mode);
+}
+sockaddr_un unix_address(const std::string& path) {
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  if (path.empty() || path.size() >= sizeof a.sun_path)
+    throw Error("socket " + path + ": a UNIX socket's path must have 1 to " + std::to_string(sizeof a.sun_path - 1) +
+                " characters; choose a shorter one");
+  std::memcpy(a.sun_path, path.c_str(), path.size());
+  return a;
+}
+}  // namespace
+
+int listen_unix(const std::string& path) {
+  const sockaddr_un a = unix_address(path);
+  ::unlink(path.c_str());
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0 || ::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0 || ::listen(fd, 1) != 0) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    throw Error("socket " + path + ": cannot listen (" + why + ")");
+  }
+  return fd;
+}
+
+SerialPort::SerialPort(int fd) noexcept : fd_(fd), socket_(is_socket(fd)) {}
+
 SerialPort::SerialPort(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISSOCK(st.st_mode)) {
+    const sockaddr_un a = unix_address(path);
+    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd_ < 0 || ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0 ||
+        ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK) != 0) {
+      const std::string why = std::strerror(errno);
+      if (fd_ >= 0) ::close(fd_);
+      fd_ = -1;
+      throw Error("socket " + path + ": cannot connect (" + why + "); is the device listening?");
+    }
+    socket_ = true;
+    return;
+  }
   fd_ = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd_ < 0) throw Error("serial port " + path + ": cannot open (" + std::strerror(errno) + ")");
   if (!isatty(fd_) || !make_raw(fd_)) {
@@ -139,14 +186,16 @@ SerialPort::~SerialPort() {
 }
 
 bool SerialPort::write(const std::uint8_t* data, int size) noexcept {
-  const ssize_t n = ::write(fd_, data, static_cast<std::size_t>(size));
+  // a socket whose reader is gone: an error here, not a SIGPIPE
+  const ssize_t n = socket_ ? ::send(fd_, data, static_cast<std::size_t>(size), MSG_NOSIGNAL)
+                            : ::write(fd_, data, static_cast<std::size_t>(size));
   return n == size;
 }
 
 int SerialPort::read(std::uint8_t* data, int size) noexcept {
   const ssize_t n = ::read(fd_, data, static_cast<std::size_t>(size));
   if (n > 0) return static_cast<int>(n);
-  if (n == 0) return 0;
+  if (n == 0) return socket_ && size > 0 ? -1 : 0;  // a socket's end of file: the other end closed
   return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
 }
 

@@ -1,7 +1,8 @@
 // peic_simulated_device: the far end of the example's serial port -- a
 // microcontroller with the robot's encoders and amplifier, the robot MuJoCo --
 // behind a real operating-system interface: a pseudo-terminal pair, whose slave
-// side (/dev/pts/N) the driver opens as it would /dev/ttyACM0. Its physics runs
+// side (/dev/pts/N) the driver opens as it would /dev/ttyACM0, or a UNIX-domain
+// stream socket (--unix-socket), which the driver connects to. Its physics runs
 // on its own clock, one MJCF timestep at a time, whatever the host does; it
 // answers each sample request with the sensors' reading (quantized encoder
 // counts, filtered velocities) and applies each amplifier frame at its next
@@ -9,15 +10,24 @@
 // corrupt reply (--corrupt-reply-at), a silent transmitter (--silent-at,
 // --silent-for). It ends after --duration of robot time, on SIGTERM, or when the
 // host closes the port, and writes what the robot did (--summary).
+//
+// A tty's bytes reach their reader through the kernel's flip-buffer work, a kworker at
+// normal priority: with CPU load beside it, that work waits behind the load, whatever
+// the two ends' priorities (measured: pty round trip p99 18.9 ms, max 26 ms, two busy
+// loops beside). A socket's write wakes its reader directly, so the real-time tests use
+// the socket; the pty is the same driver code bar the open.
 #include <fcntl.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <sys/socket.h>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -36,9 +46,9 @@ namespace {
 
 const char* kUsage =
     "usage: peic_simulated_device --config EXPERIMENT.yaml --port-file FILE [options]\n"
-    "A microcontroller with the experiment's MuJoCo robot behind a pseudo-terminal: writes the\n"
-    "terminal's path (/dev/pts/N) to FILE for the driver, and runs the robot in real time from the\n"
-    "driver's first frame on.";
+    "A microcontroller with the experiment's MuJoCo robot behind a pseudo-terminal (or a UNIX socket,\n"
+    "--unix-socket): writes the port's path (/dev/pts/N, the socket's) to FILE for the driver, and\n"
+    "runs the robot in real time from the driver's first frame on.";
 const char* kFooter = "Exit status: 0 done (duration, SIGTERM, or the host closed the port), 1 setup error, 2 usage.";
 
 std::atomic<bool> g_stop{false};
@@ -55,7 +65,7 @@ void write_text_file(const std::string& path, const std::string& text) {
 
 int main(int argc, char** argv) {
   peic::cli::App app("peic_simulated_device", kUsage, kFooter);
-  std::string config, port_file, plant_model, repo_arg, summary, rt_policy = "preferred";
+  std::string config, port_file, plant_model, repo_arg, summary, unix_socket, rt_policy = "preferred";
   double duration = 0, corrupt_at = -1, silent_at = -1, silent_for = 0, amplifier_watchdog_ms = 50, settle_s = 3.0;
   app.add_option("--config", config, "experiment config (robot, plant MJCF, sensors, rate)")
       ->required()
@@ -63,6 +73,9 @@ int main(int argc, char** argv) {
   app.add_option("--port-file", port_file, "write the terminal's path here once it is open (FILE.tmp renamed)")
       ->required()
       ->option_text("FILE");
+  app.add_option("--unix-socket", unix_socket,
+                 "listen on a UNIX-domain stream socket at PATH instead of a pseudo-terminal")
+      ->option_text("PATH");
   app.add_option("--plant-model", plant_model, "another MJCF of the same robot")->option_text("FILE");
   CLI::Option* duration_opt = app.add_option("--duration", duration, "robot time to run (default: the config's)")
                                   ->option_text("S")
@@ -110,17 +123,25 @@ int main(int argc, char** argv) {
     const auto dt_ns = static_cast<std::int64_t>(std::llround(plant.timestep() * 1e9));
     const auto steps = static_cast<std::int64_t>(std::llround(duration / plant.timestep()));
 
-    // the pseudo-terminal pair: this side is the master; the driver opens the slave
-    const int master = posix_openpt(O_RDWR | O_NOCTTY);
-    if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0)
-      throw peic::Error("cannot open a pseudo-terminal (posix_openpt)");
-    SerialPort port(master);
-    const std::string slave_path = ptsname(master);
-    // Raw mode on the slave's line discipline; the slave stays open here until the host's
-    // first frame, so that the master does not see a hang-up before anyone connected.
-    int slave = ::open(slave_path.c_str(), O_RDWR | O_NOCTTY);
-    if (slave < 0 || !make_raw(slave)) throw peic::Error("cannot set " + slave_path + " to raw mode");
-    ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
+    // The port: a pseudo-terminal pair (this side the master; the driver opens the slave), or
+    // a socket the driver connects to (accepted below, once the port file is written).
+    std::optional<SerialPort> port;
+    std::string slave_path = unix_socket;
+    int slave = -1, listener = -1;
+    if (unix_socket.empty()) {
+      const int master = posix_openpt(O_RDWR | O_NOCTTY);
+      if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0)
+        throw peic::Error("cannot open a pseudo-terminal (posix_openpt)");
+      port.emplace(master);
+      slave_path = ptsname(master);
+      // Raw mode on the slave's line discipline; the slave stays open here until the host's
+      // first frame, so that the master does not see a hang-up before anyone connected.
+      slave = ::open(slave_path.c_str(), O_RDWR | O_NOCTTY);
+      if (slave < 0 || !make_raw(slave)) throw peic::Error("cannot set " + slave_path + " to raw mode");
+      ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
+    } else {
+      listener = listen_unix(unix_socket);
+    }
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     signal(SIGPIPE, SIG_IGN);
@@ -188,7 +209,7 @@ int main(int argc, char** argv) {
           out[kHeader + 3] ^= 0x10;  // one bit of a count: the CRC no longer matches
           ++corrupted;
         }
-        if (port.write(out, len)) ++replies;
+        if (port->write(out, len)) ++replies;
         if (silence_begin_ns >= 0 && first_reply_after_silence_ms < 0)
           first_reply_after_silence_ms = (now - last_reply_ns) * 1e-6;
         last_reply_ns = now;
@@ -211,10 +232,9 @@ int main(int argc, char** argv) {
     // normal-priority kworker); the physics must not, so the port is served here.
     auto serve = [&] {
       std::uint8_t buf[512];
-      Frame f;
       while (running.load()) {
-        const int w = port.wait_readable(peic::rt::monotonic_ns() + 20'000'000);
-        const int got = w > 0 ? port.read(buf, sizeof buf) : 0;
+        const int w = port->wait_readable(peic::rt::monotonic_ns() + 20'000'000);
+        const int got = w > 0 ? port->read(buf, sizeof buf) : 0;
         if ((w < 0 || got < 0) && connected.load()) {  // the host closed the port
           hung_up = true;
           return;
@@ -223,8 +243,7 @@ int main(int argc, char** argv) {
           if (w < 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));  // nobody there yet
           continue;
         }
-        reader.feed(buf, got);
-        while (reader.next(f)) {
+        reader.feed_each(buf, got, [&](const Frame& f) {
           const std::int64_t now = peic::rt::monotonic_ns();
           if (!connected.load()) {  // the host's first frame: the robot's time starts now
             t0 = now;
@@ -232,11 +251,11 @@ int main(int argc, char** argv) {
             a.receive_ns = now;
             amplifier.write(a);
             connected = true;
-            ::close(slave);
+            if (slave >= 0) ::close(slave);
             slave = -1;
           }
           handle(f, now);
-        }
+        });
       }
     };
 
@@ -247,12 +266,22 @@ int main(int argc, char** argv) {
     if (peic::cli::verbosity() >= 1)
       std::fprintf(stderr, "peic_simulated_device: %s\n", rs.message.c_str());
     if (!rs.ok) return 1;
-    std::thread port_thread(serve);  // after configure_realtime: SCHED_FIFO too
     write_text_file(port_file, slave_path + "\n");
     if (!ready_file.empty()) peic::cli::write_ready_file(ready_file, "peic_simulated_device");
     if (peic::cli::verbosity() >= 1)
       std::fprintf(stderr, "peic_simulated_device: %s on %s, waiting for the host\n", rd.robot.c_str(),
                    slave_path.c_str());
+    if (listener >= 0) {  // the socket: the host's connection
+      SerialPort waiting(listener);
+      while (!g_stop && waiting.wait_readable(peic::rt::monotonic_ns() + 20'000'000) <= 0) {
+      }
+      const int conn = g_stop ? -1 : ::accept4(listener, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      if (conn < 0 && !g_stop) throw peic::Error("socket " + unix_socket + ": accept failed");
+      if (conn >= 0) port.emplace(conn);
+      ::unlink(unix_socket.c_str());
+    }
+    if (!port) return 0;  // stopped before anyone connected
+    std::thread port_thread(serve);  // after configure_realtime: SCHED_FIFO too
 
     // The physics: one MJCF step at a time on the robot's clock, the newest amplifier value
     // held over each (zero when none came for the amplifier's watchdog time).
@@ -261,7 +290,7 @@ int main(int argc, char** argv) {
     Amplifier a{};
     std::uint64_t amp_version = 0;
     std::uint64_t watchdog_trips = 0;
-    std::int64_t k = 0, last_amplifier_ns = t0.load();
+    std::int64_t k = 0, last_amplifier_ns = t0.load(), max_late_ns = 0;
     double max_qu = 0, max_qu_settled = 0, diverge_time = -1;
     bool zeroed = false, diverged = false;
     std::string diverge_reason;
@@ -269,6 +298,7 @@ int main(int argc, char** argv) {
     for (; k < steps && !g_stop && !hung_up.load(); ++k) {
       const std::int64_t target = t0.load() + (k + 1) * dt_ns;
       if (peic::rt::monotonic_ns() < target) peic::rt::sleep_until_ns(target);
+      max_late_ns = std::max(max_late_ns, peic::rt::monotonic_ns() - target);  // the robot's clock, not the host's
       if (amplifier.read_newer(a, &amp_version)) {
         last_amplifier_ns = a.receive_ns;
         for (int i = 0; i < n; ++i) u[i] = a.u[i];
@@ -321,6 +351,7 @@ int main(int argc, char** argv) {
       j["diverged"] = diverged;
       j["diverge_time_s"] = diverge_time;
       j["diverge_reason"] = diverge_reason;
+      j["step_lateness_max_us"] = max_late_ns * 1e-3;  // how far the physics fell behind its clock
       j["max_abs_qu"] = max_qu;
       j["max_abs_qu_settled"] = max_qu_settled;
       j["settle_s"] = settle_s;

@@ -14,7 +14,8 @@ set(_peic_cli_tests
   Json.test_no_state_gives_strict_json_with_nulls
   Json.test_fault_proxy_ready_file_and_summary
   EndOfRun.test_controller_exits_with_the_plant
-  Learn.test_refused_fit_writes_no_model_and_an_accepted_one_does)
+  Learn.test_refused_fit_writes_no_model_and_an_accepted_one_does
+  DevicePort.test_a_socket_path_too_long_or_without_a_listener_is_refused_with_its_name)
 foreach(t ${_peic_cli_tests})
   add_test(NAME cli.${t}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.py

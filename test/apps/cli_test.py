@@ -276,6 +276,30 @@ class Usage(unittest.TestCase):
                 self.assertIn(expect, self.run_usage(name, args))
 
 
+class DevicePort(unittest.TestCase):
+    """The device seam's socket: a path too long to be one, and one nobody listens on, are named."""
+
+    def test_a_socket_path_too_long_or_without_a_listener_is_refused_with_its_name(self):
+        cfg = config("furuta_eic_physical.yaml")
+        with tempfile.TemporaryDirectory() as tmp:
+            long_path = os.path.join(tmp, "s" * 120)
+            r = subprocess.run([tool("peic_simulated_device"), "--config", cfg, "--port-file", os.path.join(tmp, "p"),
+                                "--unix-socket", long_path, "--repo", ARGS.repo], capture_output=True, text=True,
+                               timeout=60)
+            self.assertEqual(r.returncode, 1, r.stderr)
+            self.assertIn("a UNIX socket's path must have 1 to", r.stderr)
+            self.assertFalse(os.path.exists(os.path.join(tmp, "p")))
+            # a socket file with nobody behind it (a device that died and left it)
+            dead = os.path.join(tmp, "dead.sock")
+            s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            s.bind(dead)
+            s.close()
+            r = subprocess.run([tool("peic_device_driver"), "--config", cfg, "--port", dead, "--counts-per-rev",
+                                "4096,4096", "--lcm-url", "memq://"], capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 1, r.stderr)
+            self.assertIn(f"socket {dead}: cannot connect", r.stderr)
+
+
 class ErrorBound(unittest.TestCase):
     """peic_error_bound refuses a run that is not the config's, and a file without a column it needs."""
 

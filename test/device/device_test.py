@@ -1,11 +1,13 @@
 #!/usr/bin/python3
 """The device seam through a real operating-system interface (ctest labels integration, timing).
 
-peic_simulated_device runs the Furuta in MuJoCo behind a pseudo-terminal pair, as a
-microcontroller on a USB serial port would; peic_device_driver (examples/device_driver)
-opens the terminal's slave side as its serial port and is the plant side of the run;
-peic_controller runs the law over LCM. All three in real time, started by peic.launch on
-readiness files, each measuring on its own clock.
+peic_simulated_device runs the Furuta in MuJoCo behind a UNIX-domain stream socket, as a
+microcontroller on a serial port would (the same frames; a tty's bytes would reach their
+reader through a normal-priority kworker, whose wait under CPU load is the kernel's, not
+peic's: examples/device_driver/README.md); peic_device_driver (examples/device_driver)
+opens it as its port and is the plant side of the run; peic_controller runs the law over
+LCM. All three in real time, started by peic.launch on readiness files, each measuring on
+its own clock.
 
 Run one case: device_test.py --bin BUILD/apps --repo SRC Device.test_name
 """
@@ -43,12 +45,13 @@ class Rig:
 
     def __init__(self, tmp, cfg, seconds, device_args=(), controller_args=()):
         self.tmp = tmp
-        self.files = {k: os.path.join(tmp, k) for k in ("device.json", "driver.json", "ctl.json", "port",
+        self.files = {k: os.path.join(tmp, k) for k in ("device.json", "driver.json", "ctl.json", "port", "device.sock",
                                                            "device.log", "driver.log", "ctl.log")}
         self.run = launch.Run(tmp)
         try:
-            # the device: ready once its terminal is open (the path in the port file)
+            # the device: ready once its socket listens (the path in the port file)
             self.run.start("device", [tool("peic_simulated_device"), "--config", cfg, "--port-file", self.files["port"],
+                                      "--unix-socket", self.files["device.sock"],
                                       "--duration", str(seconds + 30), "--summary", self.files["device.json"],
                                       "--repo", ARGS.repo] + list(device_args), log_path=self.files["device.log"])
             with open(self.files["port"]) as f:
@@ -88,34 +91,31 @@ class Rig:
     def figures(self):
         d, c, v = self.driver, self.ctl, self.device
         return (f"exit: driver {self.rc['driver']}, controller {self.rc['controller']} ({c['exit_reason']}), device "
-                f"{self.rc['device']}; device: {v['duration_s']:.2f} s, max |q_u| {v['max_abs_qu']:.4f} "
+                f"{self.rc['device']}; device: {v['duration_s']:.2f} s, diverged at {v['diverge_time_s']} s "
+                f"{v['diverge_reason']!r}, max |q_u| {v['max_abs_qu']:.4f} "
                 f"(after {v['settle_s']} s: {v['max_abs_qu_settled']:.4f}), frames {v['frames']}; driver: "
                 f"{d['periods']} periods, frames {d['frames']}, serial round trip p50/p99/max {d['reply_us']['p50']}/"
                 f"{d['reply_us']['p99']}/{d['reply_us']['max']} us, readings {d.get('readings')}, step lateness p99 "
-                f"{d['step_lateness_us']['p99']} us max {d['step_lateness_us']['max']} us, round trip p50/p99 "
+                f"{d['step_lateness_us']['p99']} us max {d['step_lateness_us']['max']} us, device physics late max "
+                f"{v['step_lateness_max_us']:.0f} us, round trip p50/p99 "
                 f"{d['round_trip_us']['p50']}/{d['round_trip_us']['p99']} us, watchdog periods "
                 f"{d['watchdog_periods']}; controller: {c['steps']} steps, {c['deadline_misses']} deadline misses, "
-                f"{c['safe_stops']} safe stops, wake p99/max {c['wake_latency_us']['p99']}/"
+                f"{c['safe_stops']} safe stops ({', '.join(sorted(set(e['reason'] for e in c['safety_events'])))}), wake p99/max {c['wake_latency_us']['p99']}/"
                 f"{c['wake_latency_us']['max']} us, state age p50 {c['state_age_us']['p50']} us")
 
-    def skip_if_the_host_froze(self, test, injected=None):
-        """A run that failed while its host or its serial link froze beyond what a 400 Hz loop
-        rides out is reported as a skip with the figures: the controller (SCHED_FIFO) woke, or
-        the driver's substeps ran, more than a period late; or the terminal delivered a reply
-        more than 8 periods late, or not at all for 8 periods outside the injected silence (a
-        tty's input reaches its reader through the kernel's flip-buffer work, a kworker at normal
-        priority: under CPU contention that, not peic, sets the latency). On an idle host none
-        of these happens, and the case asserts in full."""
+    def skip_if_the_host_froze(self, test):
+        """A run that failed while its host froze beyond what a 400 Hz loop rides out is reported
+        as a skip with the figures, as the other real-time process tests do: measured by the
+        senders on their own clocks, their SCHED_FIFO threads ran more than a period late (the
+        controller's wake-up, the driver's substeps, the device's physics). Nothing else skips:
+        a link that is slow while its ends run on time fails the case."""
         wake = self.ctl["wake_latency_us"]["max"] or 0.0
         late = self.driver["step_lateness_us"]["max"] or 0.0
-        reply = self.driver["reply_us"]["max"] or 0.0
-        stalls = [o for o in (self.driver.get("readings") or {}).get("outages", [])
-                  if o["periods"] > 8 and (injected is None or abs(o["t_s"] - injected) > 0.1)]
-        if wake > PERIOD_MS * 1e3 or late > PERIOD_MS * 1e3 or reply > 8 * PERIOD_MS * 1e3 or stalls:
-            test.skipTest(f"the host or the serial link froze: controller woke up to {wake / 1e3:.1f} ms late, the "
-                          f"driver ran up to {late / 1e3:.1f} ms late, a reply came {reply / 1e3:.1f} ms after its "
-                          f"request, {len(stalls)} silences of the link over 8 periods (period {PERIOD_MS} ms); "
-                          f"{self.figures()}")
+        physics = self.device["step_lateness_max_us"]
+        if max(wake, late, physics) > PERIOD_MS * 1e3:
+            test.skipTest(f"the host froze: controller woke up to {wake / 1e3:.1f} ms late, the driver ran up to "
+                          f"{late / 1e3:.1f} ms late, the device's physics up to {physics / 1e3:.1f} ms (period "
+                          f"{PERIOD_MS} ms); {self.figures()}")
 
 
 class Device(unittest.TestCase):
@@ -152,9 +152,13 @@ class Device(unittest.TestCase):
         d = rig.driver
         # the outage whose last reading was the device's last before its silence (at 2 s of its
         # time, which starts with the driver's first request, a few ms before the driver's loop)
-        outages = [o for o in (d.get("readings") or {}).get("outages", []) if 1.9 <= o["t_s"] < 2.05]
+        # and that lasted the silence (a reading missed twice in a row elsewhere is an outage too,
+        # with the same reaction, and counted)
+        periods = int(silent_for * RATE) - 2 if silent_for > 0 else 100
+        outages = [o for o in (d.get("readings") or {}).get("outages", [])
+                   if 1.9 <= o["t_s"] < 2.05 and o["periods"] >= periods]
         if rig.rc != expect or len(outages) != 1 or outages[0]["safe_command_ms"] is None:
-            rig.skip_if_the_host_froze(self, injected=outages[0]["t_s"] if outages else 2.0)
+            rig.skip_if_the_host_froze(self)
         self.assertEqual(rig.rc, expect, rig.logs())
         self.assertEqual(len(outages), 1, d.get("readings"))
         outage = outages[0]
@@ -191,7 +195,7 @@ class Device(unittest.TestCase):
     def test_a_device_that_comes_back_gets_a_safe_stop_and_the_run_resumes(self):
         rig, outage = self.silent_run(5, 0.03, {"driver": 0, "controller": 0, "device": 0})
         if rig.device["diverged"]:
-            rig.skip_if_the_host_froze(self, injected=outage["t_s"])
+            rig.skip_if_the_host_froze(self)
         self.assertTrue(outage["resumed"])
         self.assertEqual(rig.rc, {"driver": 0, "controller": 0, "device": 0}, rig.logs())
         self.assertEqual(rig.ctl["exit_reason"], "the plant ended the run")

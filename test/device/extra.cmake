@@ -14,6 +14,6 @@ foreach(t Device.test_furuta_gp_eic_balances_30_s_through_the_serial_port_and_a_
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/device/device_test.py
             --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} ${t})
   # real time: not on cores shared with other tests
-  set_tests_properties(device.${t} PROPERTIES LABELS "integration;timing" TIMEOUT 300 RUN_SERIAL TRUE
+  set_tests_properties(device.${t} PROPERTIES LABELS "device;integration;timing" TIMEOUT 300 RUN_SERIAL TRUE
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")  # the build tree's package peic
 endforeach()

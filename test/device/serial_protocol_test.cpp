@@ -2,12 +2,14 @@
 // goes through as written; a frame with one flipped bit is dropped and counted, and
 // costs that frame alone; garbage between frames is skipped; a header that cannot be
 // one (length beyond the maximum) does not stall the reader; the byte buffer never
-// overflows. And the port: raw mode over a real pseudo-terminal pair.
+// overflows, and a burst of frames read at once loses none. And the port: raw mode over
+// a real pseudo-terminal pair; a UNIX-domain socket, whose closed end reads as gone.
 #include "serial_protocol.hpp"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -34,6 +36,19 @@ std::vector<std::uint8_t> reading_payload(std::int32_t counts, float velocity) {
   put_i32(p.data() + 2, counts);
   put_f32(p.data() + 6, velocity);
   return p;
+}
+
+// Reads port until one whole frame came (at most 2 s).
+void receive_one(SerialPort& port, Frame& out) {
+  FrameReader r;
+  const std::int64_t until = rt::monotonic_ns() + 2'000'000'000;
+  while (!r.next(out)) {
+    ASSERT_EQ(port.wait_readable(until), 1) << "nothing arrived within 2 s";
+    std::uint8_t buf[256];
+    const int n = port.read(buf, sizeof buf);
+    ASSERT_GE(n, 0);
+    r.feed(buf, n);
+  }
 }
 
 TEST(SerialFrames, AFrameGoesThroughAsWritten) {
@@ -118,6 +133,67 @@ TEST(SerialFrames, AFloodOfBytesNeverOverflowsTheBuffer) {
   EXPECT_EQ(encode_frame(kReading, 0, noise.data(), kMaxPayload + 1, noise.data()), 0);
 }
 
+TEST(SerialFrames, ABurstOfFramesReadAtOnceLosesNone) {
+  // what a link delivers after its reader waited: 40 replies (1120 bytes, over twice the
+  // reader's buffer) in one read
+  std::vector<std::uint8_t> burst;
+  for (int i = 0; i < 40; ++i) {
+    const auto f = frame(kReading, static_cast<std::uint16_t>(i), reading_payload(i, 0.5f * i));
+    burst.insert(burst.end(), f.begin(), f.end());
+  }
+  FrameReader r;
+  std::vector<int> seen;
+  r.feed_each(burst.data(), static_cast<int>(burst.size()), [&](const Frame& f) {
+    seen.push_back(f.seq);
+    EXPECT_EQ(get_i32(f.payload + 2), f.seq);
+  });
+  ASSERT_EQ(seen.size(), 40u);
+  for (int i = 0; i < 40; ++i) EXPECT_EQ(seen[static_cast<std::size_t>(i)], i);
+  EXPECT_EQ(r.bytes_skipped(), 0u);
+  EXPECT_EQ(r.crc_errors(), 0u);
+}
+
+TEST(SerialPort, FramesCrossAUnixSocketAndItsClosedEndIsGone) {
+  const std::string path = ::testing::TempDir() + "peic_serial_protocol_test.sock";
+  const int listener = listen_unix(path);
+  SerialPort host(path);  // connects
+  const int conn = ::accept4(listener, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+  ASSERT_GE(conn, 0);
+  ::close(listener);
+  ::unlink(path.c_str());
+  {
+    SerialPort device(conn);
+    const auto f = frame(kReading, 77, reading_payload(-5, 1.25f));
+    ASSERT_TRUE(device.write(f.data(), static_cast<int>(f.size())));
+    Frame out;
+    ASSERT_NO_FATAL_FAILURE(receive_one(host, out));
+    EXPECT_EQ(out.seq, 77);
+    EXPECT_EQ(get_i32(out.payload + 2), -5);
+    std::uint8_t none[16];
+    EXPECT_EQ(host.wait_readable(rt::monotonic_ns() + 20'000'000), 0);
+    EXPECT_EQ(host.read(none, sizeof none), 0);  // nothing there yet is not the end
+  }
+  // the device closed its end: readable, and gone; writing to it is an error, not a SIGPIPE
+  std::uint8_t buf[16];
+  EXPECT_EQ(host.wait_readable(rt::monotonic_ns() + 2'000'000'000), 1);
+  EXPECT_EQ(host.read(buf, sizeof buf), -1);
+  const auto f = frame(kSampleRequest, 1, {});
+  EXPECT_FALSE(host.write(f.data(), static_cast<int>(f.size())));
+}
+
+TEST(SerialPort, ASocketPathTooLongOrWithNoListenerIsRefusedWithItsName) {
+  EXPECT_THROW(listen_unix(std::string(200, 'x')), Error);
+  const std::string path = ::testing::TempDir() + "peic_serial_protocol_nobody.sock";
+  ::close(listen_unix(path));  // a socket file nobody listens on
+  try {
+    SerialPort p(path);
+    ADD_FAILURE() << path << " accepted with nobody listening";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  ::unlink(path.c_str());
+}
+
 TEST(SerialPort, FramesCrossARealPseudoTerminalPairInRawMode) {
   const int master = posix_openpt(O_RDWR | O_NOCTTY);
   ASSERT_GE(master, 0);
@@ -129,16 +205,8 @@ TEST(SerialPort, FramesCrossARealPseudoTerminalPairInRawMode) {
   SerialPort host(slave_path);  // raw mode: no echo, no line editing (0x0D, 0x03, 0x7F pass through)
   const auto f = frame(kReading, 0x0D03, {0x0D, 0x03, 0x7F, 0x11, 0x13, 0x0A});
   ASSERT_TRUE(device.write(f.data(), static_cast<int>(f.size())));
-  FrameReader r;
   Frame out;
-  const std::int64_t until = rt::monotonic_ns() + 2'000'000'000;
-  while (!r.next(out)) {
-    ASSERT_EQ(host.wait_readable(until), 1) << "nothing arrived within 2 s";
-    std::uint8_t buf[256];
-    const int n = host.read(buf, sizeof buf);
-    ASSERT_GE(n, 0);
-    r.feed(buf, n);
-  }
+  ASSERT_NO_FATAL_FAILURE(receive_one(host, out));
   EXPECT_EQ(out.seq, 0x0D03);
   ASSERT_EQ(out.len, 6);
   EXPECT_EQ(std::memcmp(out.payload, "\x0D\x03\x7F\x11\x13\x0A", 6), 0);
