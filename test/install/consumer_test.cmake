@@ -99,6 +99,7 @@ message(STATUS "firmware_demo (pkg-config peic): ${out}")
 # ---- 3. every component and every header ----
 file(STRINGS ${prefix}/${CMAKE_INSTALL_LIBDIR}/cmake/peic/peicConfig.cmake _installed REGEX "^set\\(_peic_installed ")
 string(REGEX REPLACE "^set\\(_peic_installed (.*)\\)$" "\\1" components "${_installed}")
+string(REPLACE "\\;" ";" components "${components}")  # file(STRINGS) escapes a line's semicolons
 string(REPLACE " " ";" components "${components}")
 string(REPLACE ";" "," components_arg "${components}")  # a list would be split on its way through run_checked
 run_checked("configuring the consumer of every component (${components})"
