@@ -36,3 +36,9 @@ if(PEIC_NATIVE AND NOT PEIC_MARCH_NATIVE)
   target_compile_options(peic_bench PRIVATE -march=native)
   target_compile_definitions(peic_bench PRIVATE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
+# peic_lcm_pingpong (floor/): the LCM ping-pong under the loop's round trip (bench/loop --floor).
+# Its own program, not a Google Benchmark: two processes, one per side.
+if(TARGET peic_cli AND TARGET peic_lcm)
+  add_executable(peic_lcm_pingpong floor/lcm_pingpong.cpp)
+  target_link_libraries(peic_lcm_pingpong PRIVATE peic_cli peic::lcm peic::peic)
+endif()
