@@ -4,9 +4,15 @@
 //     with -march=native): each iteration times peic's query and the reference's on the same
 //     point, in alternating order, each call on its own with std::chrono::steady_clock (the
 //     ~20 ns clock overhead is in both); the queries cycle through 1024 random points.
-//     Counters: p50_us, p99_us, max_us (peic), ref_p50_us, ref_p99_us (the reference),
-//     ratio_p50 = p50 / ref_p50 and ratio_mean (means), max_abs_diff (peic vs reference, mean
-//     and variance); the label names the kernels (gp::kernel_isa()) and the reference's ISA.
+//     Counters: p50_us, p99_us, max_us, mean_us (peic's calls), ref_p50_us, ref_p99_us (the
+//     reference), ratio_p50 = p50 / ref_p50 and ratio_mean (means), max_abs_diff (peic vs
+//     reference, mean and variance); the label names the kernels (gp::kernel_isa()) and the
+//     reference's ISA. Google Benchmark's own Time column is one iteration: both calls, four
+//     clock reads and the bookkeeping, not peic's query.
+//   BM_GpMeanBatch/<M>, BM_GpMeanVarBatch/<M>: throughput: the same 2000 queries in a loop,
+//     timed as a whole (one clock read per batch, as limbo's benchmarks time a query), peic's
+//     batch and the reference's alternating. Counters: us_per_query (median over the batches of
+//     batch time / 2000), ref_us_per_query, ratio = us_per_query / ref_us_per_query.
 //   BM_GpVfeTrain: sparse VFE training (hyperparameters optimized, M = 256 inducing inputs
 //     chosen from the data) on N = 20000 points of dimension 9; one iteration, wall time.
 #include <benchmark/benchmark.h>
@@ -27,6 +33,7 @@ namespace {
 using namespace peic::gp;
 constexpr int kDim = 9;
 constexpr int kCalls = 200000;
+constexpr int kBatch = 2000;  // queries per batch (BM_Gp*Batch)
 
 void data(int N, unsigned seed, Eigen::MatrixXd& X, Eigen::MatrixXd& Y) {
   std::mt19937 rng(seed);
@@ -69,15 +76,11 @@ Percentiles percentiles(std::vector<double>& t) {
   return {at(0.50), at(0.99), t.back(), sum / static_cast<double>(t.size())};
 }
 
-template <bool kVar>
-void run(benchmark::State& state) {
-  using Clock = std::chrono::steady_clock;
-  const int M = static_cast<int>(state.range(0));
-  const GpModel model = model_with_basis(M);
+/// The reference's view of channel 0 of model.
+peic::bench::native::GpChannelView reference_view(const GpModel& model) {
   const GpChannel& ch = model.channel(0);
-  GpWorkspace ws(model);
   peic::bench::native::GpChannelView view;
-  view.M = M;
+  view.M = ch.num_basis();
   view.nx = kDim;
   view.basis = ch.basis.data();
   view.sqrt_w = ch.sqrt_w.data();
@@ -86,9 +89,44 @@ void run(benchmark::State& state) {
   view.var_factor = ch.var_factor.data();
   view.prior_mean = ch.prior_mean;
   view.signal_var = ch.hyper.signal_var;
-  std::vector<double> ref_e(M), ref_t(M);
-  Eigen::MatrixXd Q = Eigen::MatrixXd::Random(kDim, 1024);
-  Eigen::VectorXd mean(1), var(1);
+  return view;
+}
+
+/// One channel's query (mean, or mean and variance) by peic and by the in-run reference, on
+/// the same model and points: the two sides of the A/B.
+template <bool kVar>
+struct QueryAB {
+  explicit QueryAB(int M)
+      : model(model_with_basis(M)), ws(model), view(reference_view(model)), ref_e(M), ref_t(M), mean(1), var(1) {}
+  void ours(const Eigen::Ref<const Eigen::VectorXd>& x) {
+    if constexpr (kVar)
+      predict(model, ws, x, mean, var);
+    else
+      predict_mean(model, ws, x, mean);
+    benchmark::DoNotOptimize(mean.data());
+    benchmark::DoNotOptimize(var.data());
+  }
+  void reference(const double* x) {
+    if constexpr (kVar)
+      ref_mean = peic::bench::native::mean_var(view, x, ref_e.data(), ref_t.data(), ref_var);
+    else
+      ref_mean = peic::bench::native::mean(view, x, ref_e.data());
+    benchmark::DoNotOptimize(ref_mean);
+    benchmark::DoNotOptimize(ref_var);
+  }
+  const GpModel model;
+  GpWorkspace ws;
+  const peic::bench::native::GpChannelView view;
+  std::vector<double> ref_e, ref_t;
+  Eigen::VectorXd mean, var;
+  double ref_mean = 0.0, ref_var = 0.0;
+};
+
+template <bool kVar>
+void run(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  QueryAB<kVar> ab(static_cast<int>(state.range(0)));
+  const Eigen::MatrixXd Q = Eigen::MatrixXd::Random(kDim, 1024);
   std::vector<double> t, tr;
   t.reserve(kCalls);
   tr.reserve(kCalls);
@@ -96,23 +134,12 @@ void run(benchmark::State& state) {
   int k = 0;
   const auto ours = [&] {
     const auto t0 = Clock::now();
-    if constexpr (kVar)
-      predict(model, ws, Q.col(k), mean, var);
-    else
-      predict_mean(model, ws, Q.col(k), mean);
-    benchmark::DoNotOptimize(mean.data());
-    benchmark::DoNotOptimize(var.data());
+    ab.ours(Q.col(k));
     t.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
   };
-  double ref_mean = 0.0, ref_var = 0.0;
   const auto reference = [&] {
     const auto t0 = Clock::now();
-    if constexpr (kVar)
-      ref_mean = peic::bench::native::mean_var(view, Q.col(k).data(), ref_e.data(), ref_t.data(), ref_var);
-    else
-      ref_mean = peic::bench::native::mean(view, Q.col(k).data(), ref_e.data());
-    benchmark::DoNotOptimize(ref_mean);
-    benchmark::DoNotOptimize(ref_var);
+    ab.reference(Q.col(k).data());
     tr.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
   };
   for (auto _ : state) {
@@ -123,14 +150,15 @@ void run(benchmark::State& state) {
       reference();
       ours();
     }
-    diff = std::max(diff, std::abs(mean[0] - ref_mean));
-    if constexpr (kVar) diff = std::max(diff, std::abs(var[0] - ref_var));
+    diff = std::max(diff, std::abs(ab.mean[0] - ab.ref_mean));
+    if constexpr (kVar) diff = std::max(diff, std::abs(ab.var[0] - ab.ref_var));
     k = (k + 1) & 1023;
   }
   const Percentiles p = percentiles(t), r = percentiles(tr);
   state.counters["p50_us"] = p.p50;
   state.counters["p99_us"] = p.p99;
   state.counters["max_us"] = p.max;
+  state.counters["mean_us"] = p.mean;
   state.counters["ref_p50_us"] = r.p50;
   state.counters["ref_p99_us"] = r.p99;
   state.counters["ratio_p50"] = p.p50 / r.p50;
@@ -140,10 +168,49 @@ void run(benchmark::State& state) {
                  peic::bench::native::isa() + ")");
 }
 
+template <bool kVar>
+void run_batch(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  QueryAB<kVar> ab(static_cast<int>(state.range(0)));
+  const Eigen::MatrixXd Q = Eigen::MatrixXd::Random(kDim, kBatch);
+  std::vector<double> t, tr;
+  const auto ours = [&] {
+    const auto t0 = Clock::now();
+    for (int k = 0; k < kBatch; ++k) ab.ours(Q.col(k));
+    t.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / kBatch);
+  };
+  const auto reference = [&] {
+    const auto t0 = Clock::now();
+    for (int k = 0; k < kBatch; ++k) ab.reference(Q.col(k).data());
+    tr.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / kBatch);
+  };
+  int i = 0;
+  for (auto _ : state) {
+    if (i++ & 1) {
+      ours();
+      reference();
+    } else {
+      reference();
+      ours();
+    }
+  }
+  const Percentiles p = percentiles(t), r = percentiles(tr);
+  state.counters["us_per_query"] = p.p50;
+  state.counters["ref_us_per_query"] = r.p50;
+  state.counters["ratio"] = p.p50 / r.p50;
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * kBatch * 2);
+  state.SetLabel(std::string("batch of ") + std::to_string(kBatch) + ", peic " + kernel_isa_name(kernel_isa()) +
+                 " vs Eigen -march=native (" + peic::bench::native::isa() + ")");
+}
+
 void BM_GpMean(benchmark::State& state) { run<false>(state); }
 void BM_GpMeanVar(benchmark::State& state) { run<true>(state); }
 BENCHMARK(BM_GpMean)->Arg(64)->Arg(256)->Arg(1024)->Iterations(kCalls)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_GpMeanVar)->Arg(64)->Arg(256)->Arg(1024)->Iterations(kCalls)->Unit(benchmark::kMicrosecond);
+void BM_GpMeanBatch(benchmark::State& state) { run_batch<false>(state); }
+void BM_GpMeanVarBatch(benchmark::State& state) { run_batch<true>(state); }
+BENCHMARK(BM_GpMeanBatch)->Arg(64)->Arg(256)->Arg(1024)->Iterations(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GpMeanVarBatch)->Arg(64)->Arg(256)->Arg(1024)->Iterations(100)->Unit(benchmark::kMicrosecond);
 
 void BM_GpVfeTrain(benchmark::State& state) {
   Eigen::MatrixXd X, Y;
