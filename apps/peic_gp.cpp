@@ -51,10 +51,12 @@ what is saved and reported is in raw units.)";
 const char* kPredict =
     R"(writes, for each output t, columns t_mean and t_var (latent variance, without
 the noise variance), one row per query row, in order. The query CSV must have
-the model's input columns (others are ignored).)";
+the model's input columns (others are ignored). A local-experts file (peic_learn
+with excitation.experts) predicts the experts' gated blend.)";
 const char* kInfo =
     R"(prints JSON: outputs (name, lengthscales, signal_var, noise_var,
-log_marginal_likelihood, ...), n_train, n_basis, sparse.)";
+log_marginal_likelihood, ...), n_train, n_basis, sparse; for local experts the
+gate (experts, active_experts, gate_scale, centers) and each expert's.)";
 const char* kExport = "writes the model as a C++ header of constexpr arrays (peic/gp/static_model.hpp).";
 
 const char* kFooter =
@@ -125,12 +127,13 @@ int cmd_train(const Args& a) {
   return 0;
 }
 
-int cmd_predict(const Args& a) {
-  const GpModel model = load_model(a.model);
+/// Predicts every row of the CSV with a single GP or local experts.
+template <class Model, class Workspace>
+int predict_rows(const Model& model, const Args& a) {
   const std::string& data = a.data;
   const std::string& out = a.out;
   const Eigen::MatrixXd X = read_csv_columns(data, model.input_names());
-  GpWorkspace ws(model);
+  Workspace ws(model);
   const int ny = model.num_outputs();
   Eigen::MatrixXd P(X.rows(), 2 * ny);
   Eigen::VectorXd x(model.input_dim()), mean(ny), var(ny);
@@ -151,9 +154,16 @@ int cmd_predict(const Args& a) {
   return 0;
 }
 
+int cmd_predict(const Args& a) {
+  if (model_file_kind(a.model) == ModelKind::kLocal) return predict_rows<LocalGpModel, LocalGpWorkspace>(load_local_model(a.model), a);
+  return predict_rows<GpModel, GpWorkspace>(load_model(a.model), a);
+}
+
 int cmd_info(const Args& a) {
-  const GpModel model = load_model(a.model);
-  std::cout << model_info_json(model);
+  if (model_file_kind(a.model) == ModelKind::kLocal)
+    std::cout << model_info_json(load_local_model(a.model));
+  else
+    std::cout << model_info_json(load_model(a.model));
   return 0;
 }
 

@@ -237,7 +237,10 @@ int main(int argc, char** argv) {
     }
     const std::filesystem::path parent = std::filesystem::path(out).parent_path();
     if (!parent.empty()) std::filesystem::create_directories(parent);
-    gp::save_model(rep.model, out);
+    if (rep.local)  // excitation.experts > 1: the local GP experts (gp/local.hpp)
+      gp::save_model(*rep.local, out);
+    else
+      gp::save_model(rep.model, out);
     if (!csv.empty()) experiment::write_csv(rep.collection, csv);
     if (!data.empty()) write_data_csv(rep.data, data);
     if (!report.empty())
@@ -246,9 +249,10 @@ int main(int argc, char** argv) {
     for (int c = 0; c < rep.model.num_outputs(); ++c) {
       char buf[96];
       std::snprintf(buf, sizeof buf, "%s%s %.3f", c ? ", " : "", rep.model.output_names()[c].c_str(),
-                    rep.validation_report.error[c]);
+                    rep.local ? rep.local_validation_error[c] : rep.validation_report.error[c]);
       val += buf;
     }
+    if (rep.local) val += " (" + std::to_string(rep.local->num_experts()) + " local experts)";
     std::printf("%s: nominal %s, %d collection samples, N = %ld training rows, M = %d basis points/channel, "
                 "validation error %s (relative, %d held-out rows), collection %.1f s, training %.1f s -> %s\n",
                 cfg.run().name.c_str(), cfg.controller.nominal.c_str(), rep.collection.steps, long(rep.train.X.rows()),

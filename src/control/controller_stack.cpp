@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "peic/control/gp_residual.hpp"
+#include "peic/control/local_gp_residual.hpp"
 #include "peic/core/error.hpp"
 #include "peic/dynamics/nominal_models.hpp"
 #include "peic/dynamics/physical_model.hpp"
@@ -33,9 +34,14 @@ ControllerStack make_controller(const ControllerSetup& cfg, const std::string& r
     throw FileError(cfg.run.path, "controller.nominal: model '" + s.model->name() + "' does not fit robot " + cfg.run.robot);
   if (cfg.model == ControllerModelKind::kGp) {
     const std::string gp_path = resolve_data_path(repo_root, cfg.gp_model);
-    s.gp = std::make_unique<gp::GpModel>(gp::load_model(gp_path));
     try {
-      s.residual = std::make_unique<GpResidual>(*s.gp, s.model->dof(), cfg.gp_linear_qdd);
+      if (gp::model_file_kind(gp_path) == gp::ModelKind::kLocal) {
+        s.local_gp = std::make_unique<gp::LocalGpModel>(gp::load_local_model(gp_path));
+        s.residual = std::make_unique<LocalGpResidual>(*s.local_gp, s.model->dof(), cfg.gp_linear_qdd);
+      } else {
+        s.gp = std::make_unique<gp::GpModel>(gp::load_model(gp_path));
+        s.residual = std::make_unique<GpResidual>(*s.gp, s.model->dof(), cfg.gp_linear_qdd);
+      }
     } catch (const std::invalid_argument& e) {
       throw FileError(gp_path, e.what());
     }

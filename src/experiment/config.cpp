@@ -2,10 +2,12 @@
 // their own loaders, and the learning pipeline's excitation (configs/README.md).
 #include "peic/experiment/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "control/sines_reader.hpp"
 #include "core/config_reader.hpp"
+#include "peic/gp/local.hpp"
 
 namespace peic {
 namespace {
@@ -21,7 +23,8 @@ ExcitationConfig load_excitation(const std::string& path) {
   const YAML::Node e = root["excitation"];
   r.check_keys(e, "excitation", {"mode", "input", "duration_s", "reference_scale", "savgol_window_s", "savgol_order",
                                  "max_points", "stabilizer", "reference", "settle_s", "sparse", "num_basis",
-                                 "restarts", "max_iterations", "normalize", "qdd_inputs", "validation"});
+                                 "restarts", "max_iterations", "normalize", "qdd_inputs", "experts", "active_experts",
+                                 "validation"});
   x.present = true;
   x.mode = r.str(r.need(e, "excitation", "mode"), "excitation.mode");
   if (x.mode != "open_loop" && x.mode != "closed_loop") r.fail("excitation.mode", "expected open_loop or closed_loop");
@@ -53,6 +56,13 @@ ExcitationConfig load_excitation(const std::string& path) {
     if (x.qdd_inputs != "auto" && x.qdd_inputs != "own" && x.qdd_inputs != "all")
       r.fail("excitation.qdd_inputs", "expected auto, own or all");
   }
+  if (e["experts"]) x.experts = r.int32(e["experts"], "excitation.experts");
+  if (x.experts < 1 || x.experts > gp::kMaxExperts)
+    r.fail("excitation.experts", "expected 1.." + std::to_string(gp::kMaxExperts));
+  if (e["active_experts"]) x.active_experts = r.int32(e["active_experts"], "excitation.active_experts");
+  x.active_experts = std::min(x.active_experts, x.experts);
+  if (x.active_experts < 1 || x.active_experts > gp::kMaxActiveExperts)
+    r.fail("excitation.active_experts", "expected 1.." + std::to_string(gp::kMaxActiveExperts));
   if (e["validation"]) {
     const YAML::Node v = e["validation"];
     r.check_keys(v, "excitation.validation", {"block_s", "every", "max_error", "attempts"});

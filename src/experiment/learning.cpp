@@ -299,11 +299,14 @@ double relative(double err, double target) {
 
 }  // namespace
 
-Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d) {
+namespace {
+/// RMS(mean(x) - y) per channel over the rows of d, for either kind of model.
+template <class Model, class Workspace>
+Eigen::VectorXd rms_error_of(const Model& model, const LearningData& d) {
   const int N = model.num_outputs();
   if (d.Y.cols() != N || d.X.cols() != model.input_dim())
     throw Error("rms_error: the data do not fit the model's inputs and outputs");
-  gp::GpWorkspace ws(model);
+  Workspace ws(model);
   Eigen::MatrixXd err(d.X.rows(), N);
   Eigen::VectorXd mu(N);
   for (Eigen::Index r = 0; r < d.X.rows(); ++r) {
@@ -312,6 +315,15 @@ Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d) {
     err.row(r) = (mu - d.Y.row(r).transpose()).transpose();
   }
   return rms_cols(err);
+}
+}  // namespace
+
+Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d) {
+  return rms_error_of<gp::GpModel, gp::GpWorkspace>(model, d);
+}
+
+Eigen::VectorXd rms_error(const gp::LocalGpModel& model, const LearningData& d) {
+  return rms_error_of<gp::LocalGpModel, gp::LocalGpWorkspace>(model, d);
 }
 
 RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double duration_s) {
@@ -355,6 +367,62 @@ RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double
   stab.controller.bem.time_budget_s = 0.0;
   control::ControllerStack s = control::make_controller(stab.controller, repo_root);
   return run_closed_loop(plant, sensors, *s.controller, opt);
+}
+
+namespace {
+/// The training rows of rep as the fit saw them (qdd inputs a channel does not use zeroed)
+/// and those inputs; throws unless every channel uses the same inputs.
+Eigen::MatrixXd fit_rows(const LearningReport& rep, std::vector<int>& masked) {
+  const int N = static_cast<int>(rep.qdd_used.size());
+  for (int c = 1; c < N; ++c)
+    if (rep.qdd_used[c] != rep.qdd_used[0])
+      throw Error("refit: the channels use different qdd inputs (qdd_inputs: own); refit needs auto or all");
+  Eigen::MatrixXd Xc = rep.train.X;
+  masked.clear();
+  for (int i = 0; i < N; ++i)
+    if (std::find(rep.qdd_used[0].begin(), rep.qdd_used[0].end(), i) == rep.qdd_used[0].end()) {
+      masked.push_back(2 * N + i);
+      Xc.col(2 * N + i).setZero();
+    }
+  return Xc;
+}
+
+/// The fit options of a refit: the config's, rep.model's hyperparameters fixed, M basis points.
+gp::FitOptions refit_options(const LearningReport& rep, const ExperimentConfig& cfg, int M, std::uint64_t seed) {
+  gp::FitOptions fo = fit_options(cfg, seed);
+  fo.num_basis = M;
+  fo.optimize = false;
+  fo.input_names = rep.data.input_names;
+  fo.output_names = rep.data.output_names;
+  for (int c = 0; c < rep.model.num_outputs(); ++c) fo.initial_hyper.push_back(rep.model.hyper(c));
+  return fo;
+}
+}  // namespace
+
+gp::GpModel refit(const LearningReport& rep, const ExperimentConfig& cfg, int M, std::uint64_t seed) {
+  std::vector<int> masked;
+  const Eigen::MatrixXd Xc = fit_rows(rep, masked);
+  gp::FitOptions fo = refit_options(rep, cfg, M, seed);
+  if (fo.sparse != gp::SparseMethod::kNone) fo.num_basis = std::min<int>(M, static_cast<int>(Xc.rows()));
+  const gp::GpModel m = gp::fit(Xc, rep.train.Y, fo);
+  return masked.empty() ? m : mask_inputs(m, masked);
+}
+
+gp::LocalGpModel refit_local(const LearningReport& rep, const ExperimentConfig& cfg, int M, int K, int L,
+                             std::uint64_t seed) {
+  std::vector<int> masked;
+  const Eigen::MatrixXd Xc = fit_rows(rep, masked);
+  const int N = rep.model.num_outputs();
+  gp::LocalFitOptions lf;
+  lf.num_experts = K;
+  lf.active_experts = L;
+  for (int i = 0; i < 2 * N; ++i) lf.gate_inputs.push_back(i);  // regions of (q, qd)
+  lf.seed = seed;
+  lf.expert = refit_options(rep, cfg, M, seed);
+  const gp::LocalGpModel fitted = gp::fit_local(Xc, rep.train.Y, lf);
+  std::vector<gp::GpModel> experts;
+  for (const gp::GpModel& e : fitted.experts()) experts.push_back(masked.empty() ? e : mask_inputs(e, masked));
+  return gp::LocalGpModel(fitted.centers(), fitted.gate_scale(), std::move(experts), fitted.active_experts());
 }
 
 LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, const LearnOptions& lo) {
@@ -607,6 +675,32 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
   // fit quality over the training rows (not held out)
   const LearningData train_rows = select_rows(rep.data, split.train);
   rep.fit_rms_error = rms_error(rep.model, train_rows);
+  if (x.experts > 1) {
+    // Local experts (gp/local.hpp) over regions of (q, qd): the validated channels'
+    // hyperparameters, num_basis inducing points per expert, the same rows and masks.
+    if (!same_inputs)
+      throw Error(cfg.run().path + ": excitation.experts needs every channel on the same inputs (qdd_inputs: auto or all)");
+    t0 = std::chrono::steady_clock::now();
+    const int L = std::min(x.active_experts, x.experts);
+    rep.local = std::make_shared<const gp::LocalGpModel>(refit_local(rep, cfg, x.num_basis, x.experts, L, lo.seed));
+    rep.local_validation_error = rms_error(*rep.local, rep.validation);
+    rep.train_seconds += seconds_since(t0);
+    std::ostringstream os;
+    os << "local GP experts: K = " << x.experts << ", L = " << L << ", M = " << x.num_basis
+       << " per expert; validation";
+    bool ok = true;
+    for (int c = 0; c < N; ++c) {
+      rep.local_validation_error[c] = relative(rep.local_validation_error[c], vr.target_rms[c]);
+      ok = ok && rep.local_validation_error[c] <= vr.bound[c];
+      os << " " << rep.data.output_names[c] << " " << fmt(rep.local_validation_error[c]) << " (single GP "
+         << fmt(vr.error[c]) << ", bound " << fmt(vr.bound[c]) << ")";
+    }
+    say(os.str());
+    if (!ok)
+      throw FitRefused("the local GP experts' error on the held-out rows is beyond the validation bound on some channel"
+                       " (" + os.str() + "). Fewer experts (excitation.experts), more basis points per expert"
+                       " (excitation.num_basis) or more data (excitation.max_points) may fit.", vr);
+  }
   {
     std::ostringstream os;
     os << "GP (" << gp::to_string(fo0.sparse) << "): N = " << rep.train.X.rows() << " rows";

@@ -114,6 +114,21 @@ std::string model_info_json(const GpModel& m) {
   return o;
 }
 
+std::string model_info_json(const LocalGpModel& m) {
+  std::string o = "{\n  \"format_version\": " + std::to_string(kModelFormatVersion) +
+                  ",\n  \"kind\": \"local\",\n  \"experts\": " + std::to_string(m.num_experts()) +
+                  ",\n  \"active_experts\": " + std::to_string(m.active_experts()) +
+                  ",\n  \"gate_scale\": " + array(m.gate_scale()) + ",\n  \"centers\": [";
+  for (int k = 0; k < m.num_experts(); ++k) o += (k ? ", " : "") + array(m.centers().row(k).transpose());
+  o += "],\n  \"expert_models\": [\n";
+  for (int k = 0; k < m.num_experts(); ++k) {
+    std::string e = model_info_json(m.expert(k));
+    while (!e.empty() && e.back() == '\n') e.pop_back();
+    o += e + (k + 1 < m.num_experts() ? ",\n" : "\n");
+  }
+  return o + "  ]\n}\n";
+}
+
 std::string hyper_json(const GpModel& m) {
   std::string o = "{\"outputs\": [\n";
   for (int c = 0; c < m.num_outputs(); ++c) {

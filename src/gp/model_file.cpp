@@ -78,6 +78,13 @@ class Reader {
     return m;
   }
   bool at_end() const { return pos_ == end_; }
+  /// A reader of the next n bytes (they are skipped here).
+  Reader sub(std::size_t n) {
+    need(n);
+    Reader r(b_, pos_, pos_ + n, path_);
+    pos_ += n;
+    return r;
+  }
   [[noreturn]] void fail(const std::string& what) const { throw FileError(path_, "inconsistent model file: " + what); }
 
  private:
@@ -98,12 +105,13 @@ bool little_endian() {
 
 }  // namespace
 
-std::string serialize_model(const GpModel& m) {
-  if (!little_endian()) throw Error("GP model files are little-endian; this host is not");
+namespace {
+
+/// A single GP's payload (format version 1's whole payload).
+void write_single(Writer& w, const GpModel& m) {
   if (m.empty()) throw Error("cannot save an empty GP model");
   const GpModelMeta& meta = m.meta();
   const int nx = m.input_dim();
-  Writer w;
   w.pod<std::uint32_t>(static_cast<std::uint32_t>(nx));
   w.pod<std::uint32_t>(static_cast<std::uint32_t>(m.num_outputs()));
   w.pod<std::uint32_t>(static_cast<std::uint32_t>(meta.sparse));
@@ -128,6 +136,10 @@ std::string serialize_model(const GpModel& m) {
     w.doubles(ch.alpha.data(), M);
     w.doubles(ch.var_factor.data(), static_cast<std::size_t>(M) * M);
   }
+}
+
+/// Header + payload.
+std::string with_header(const Writer& w) {
   Writer h;
   h.out.append(kMagic, 8);
   h.pod<std::uint32_t>(kModelFormatVersion);
@@ -137,7 +149,8 @@ std::string serialize_model(const GpModel& m) {
   return h.out + w.out;
 }
 
-GpModel deserialize_model(const std::string& b, const std::string& path) {
+/// Checks the header (magic, version, size, checksum); a reader of the payload and its kind.
+Reader open_payload(const std::string& b, const std::string& path, ModelKind& kind) {
   if (!little_endian()) throw FileError(path, "GP model files are little-endian; this host is not");
   if (b.size() < 8 || std::memcmp(b.data(), kMagic, 8) != 0)
     throw FileError(path, "not a peic GP model file (bad magic; expected a .gpm written by peic_gp train)");
@@ -146,8 +159,8 @@ GpModel deserialize_model(const std::string& b, const std::string& path) {
                               std::to_string(kHeaderBytes));
   Reader hr(b, 8, kHeaderBytes, path);
   const auto version = hr.pod<std::uint32_t>();
-  if (version != kModelFormatVersion)
-    throw FileError(path, "unsupported model format version " + std::to_string(version) + " (this build reads version " +
+  if (version < 1 || version > kModelFormatVersion)
+    throw FileError(path, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1.." +
                               std::to_string(kModelFormatVersion) + "); retrain or convert the model");
   hr.pod<std::uint32_t>();
   const auto payload = hr.pod<std::uint64_t>();
@@ -160,8 +173,18 @@ GpModel deserialize_model(const std::string& b, const std::string& path) {
     throw FileError(path, "corrupted: " + std::to_string(have - payload) + " unexpected bytes after the payload");
   if (fnv1a64(b.data() + kHeaderBytes, payload) != checksum)
     throw FileError(path, "corrupted: checksum mismatch (the file was damaged or modified)");
-
   Reader r(b, kHeaderBytes, b.size(), path);
+  kind = ModelKind::kSingle;  // version 1: a single GP, no kind field
+  if (version >= 2) {
+    const auto k = r.pod<std::uint32_t>();
+    if (k > static_cast<std::uint32_t>(ModelKind::kLocal)) r.fail("unknown model kind " + std::to_string(k));
+    kind = static_cast<ModelKind>(k);
+  }
+  return r;
+}
+
+/// A single GP's payload; consumes r to its end.
+GpModel read_single(Reader& r, const std::string& path) {
   GpModelMeta meta;
   const auto nx = r.pod<std::uint32_t>();
   const auto ny = r.pod<std::uint32_t>();
@@ -205,14 +228,99 @@ GpModel deserialize_model(const std::string& b, const std::string& path) {
   }
 }
 
-GpModel load_model(const std::string& path) {
+std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw FileError(path, "cannot open GP model file: " + std::string(std::strerror(errno)));
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw FileError(path, "read error");
-  return deserialize_model(bytes, path);
+  return bytes;
 }
 
+}  // namespace
+
+std::string serialize_model(const GpModel& m) {
+  if (!little_endian()) throw Error("GP model files are little-endian; this host is not");
+  Writer w;
+  w.pod<std::uint32_t>(static_cast<std::uint32_t>(ModelKind::kSingle));
+  write_single(w, m);
+  return with_header(w);
+}
+
+std::string serialize_model(const LocalGpModel& m) {
+  if (!little_endian()) throw Error("GP model files are little-endian; this host is not");
+  if (m.empty()) throw Error("cannot save an empty local GP model");
+  const int K = m.num_experts(), nx = m.input_dim();
+  Writer w;
+  w.pod<std::uint32_t>(static_cast<std::uint32_t>(ModelKind::kLocal));
+  w.pod<std::uint32_t>(static_cast<std::uint32_t>(K));
+  w.pod<std::uint32_t>(static_cast<std::uint32_t>(m.active_experts()));
+  w.pod<std::uint32_t>(static_cast<std::uint32_t>(nx));
+  w.doubles(m.gate_scale().data(), nx);
+  w.doubles(m.centers().data(), static_cast<std::size_t>(K) * nx);
+  for (const GpModel& e : m.experts()) {
+    Writer ew;
+    write_single(ew, e);
+    w.pod<std::uint64_t>(ew.out.size());
+    w.out += ew.out;
+  }
+  return with_header(w);
+}
+
+ModelKind model_kind(const std::string& bytes, const std::string& path) {
+  ModelKind kind;
+  open_payload(bytes, path, kind);
+  return kind;
+}
+
+GpModel deserialize_model(const std::string& b, const std::string& path) {
+  ModelKind kind;
+  Reader r = open_payload(b, path, kind);
+  if (kind != ModelKind::kSingle)
+    throw FileError(path, "holds local GP experts, not a single GP: load it with load_local_model "
+                          "(peic_controller and make_controller load either kind)");
+  return read_single(r, path);
+}
+
+LocalGpModel deserialize_local_model(const std::string& b, const std::string& path) {
+  ModelKind kind;
+  Reader r = open_payload(b, path, kind);
+  if (kind == ModelKind::kSingle) {  // one expert, the gate trivial
+    GpModel g = read_single(r, path);
+    const int nx = g.input_dim();
+    Eigen::MatrixXd c = g.x_offset().transpose();
+    std::vector<GpModel> one;
+    one.push_back(std::move(g));
+    return LocalGpModel(std::move(c), Eigen::VectorXd::Ones(nx), std::move(one), 1);
+  }
+  const auto K = r.pod<std::uint32_t>();
+  const auto L = r.pod<std::uint32_t>();
+  const auto nx = r.pod<std::uint32_t>();
+  if (K < 1 || K > static_cast<std::uint32_t>(kMaxExperts)) r.fail("expert count " + std::to_string(K));
+  if (nx < 1 || nx > static_cast<std::uint32_t>(kMaxInputDim)) r.fail("input dimension " + std::to_string(nx));
+  Eigen::VectorXd scale = r.vec(nx);
+  Eigen::MatrixXd centers = r.mat(K, nx);
+  std::vector<GpModel> experts;
+  for (std::uint32_t k = 0; k < K; ++k) {
+    const auto n = r.pod<std::uint64_t>();
+    Reader er = r.sub(static_cast<std::size_t>(n));
+    experts.push_back(read_single(er, path));
+    if (experts.back().input_dim() != static_cast<int>(nx)) r.fail("expert " + std::to_string(k) + "'s input dimension");
+  }
+  if (!r.at_end()) r.fail("extra bytes at the end of the payload");
+  try {
+    return LocalGpModel(std::move(centers), std::move(scale), std::move(experts), static_cast<int>(L));
+  } catch (const FileError&) {
+    throw;
+  } catch (const Error& e) {
+    throw FileError(path, e.what());
+  }
+}
+
+ModelKind model_file_kind(const std::string& path) { return model_kind(read_file(path), path); }
+GpModel load_model(const std::string& path) { return deserialize_model(read_file(path), path); }
+LocalGpModel load_local_model(const std::string& path) { return deserialize_local_model(read_file(path), path); }
+
 void save_model(const GpModel& model, const std::string& path) { write_file_atomic(path, serialize_model(model)); }
+void save_model(const LocalGpModel& model, const std::string& path) { write_file_atomic(path, serialize_model(model)); }
 
 }  // namespace peic::gp

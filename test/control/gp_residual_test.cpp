@@ -3,15 +3,7 @@
 // slope at the boundary, the variance is the plain GP's at the real x, and every
 // query path (predict, predict_mean, Jets, fix_inputs + mean_free) agrees and
 // stays allocation-free.
-#define EIGEN_RUNTIME_NO_MALLOC
-// Eigen's malloc guard reports through eigen_assert (compiled out under NDEBUG).
-inline bool g_eigen_assert_failed = false;
-#define eigen_assert(x)                     \
-  do {                                      \
-    if (!(x)) g_eigen_assert_failed = true; \
-  } while (false)
-
-#include <Eigen/Core>
+#include "eigen_malloc_guard.hpp"  // first: before any Eigen header
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,6 +11,7 @@ inline bool g_eigen_assert_failed = false;
 #include <random>
 
 #include "peic/control/gp_residual.hpp"
+#include "residual_queries.hpp"
 #include "peic/gp/train.hpp"
 
 namespace peic::control {
@@ -169,22 +162,9 @@ TEST(GpResidual, GradientsAgreeOnEveryPathBeyondTheData) {
 
 TEST(GpResidual, QueriesBeyondTheDataDoNotAllocate) {
   Residual r(model(), 1);
-  const double x[3] = {0.1, 0.4, 250.0};
-  const int free_qdd[1] = {2}, free_q[1] = {0};
-  VecNd mu, var;
-  double g = 0.0, sum = 0.0;
-  const double xf[1] = {300.0};
-  Jet1 xj[3] = {Jet1(0.1), Jet1(0.4), Jet1(250.0)};
   g_eigen_assert_failed = false;
   Eigen::internal::set_is_malloc_allowed(false);
-  r.predict(x, mu, var);
-  sum += mu[0] + var[0];
-  r.predict_mean(x, mu);
-  sum += mu[0] + r.mean_channel(0, x) + r.mean_channel(0, xj).a;
-  r.fix_inputs(x, free_qdd, 1, 0, 1);
-  sum += r.mean_free(0, xf, &g);
-  r.fix_inputs(x, free_q, 1, 0, 1);
-  sum += r.mean_free(0, x, &g);
+  const double sum = testing::query_every_path(r.model, *r.ws);
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_FALSE(g_eigen_assert_failed) << "a query beyond the data allocated";
   EXPECT_TRUE(std::isfinite(sum));

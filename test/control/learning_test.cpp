@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -15,7 +16,9 @@
 
 #include "peic/core/error.hpp"
 #include "peic/experiment/config.hpp"
+#include "peic/control/controller_stack.hpp"
 #include "peic/experiment/learning.hpp"
+#include "peic/gp/model_file.hpp"
 
 namespace peic {
 namespace {
@@ -196,6 +199,63 @@ TEST(LearnValidation, AGoodFitPassesAndIsTheModelValidated) {
   // no training row is held out
   std::set<double> held(rep.validation.t.data(), rep.validation.t.data() + rep.validation.t.size());
   for (Eigen::Index r = 0; r < rep.train.t.size(); ++r) EXPECT_EQ(held.count(rep.train.t[r]), 0u) << rep.train.t[r];
+}
+
+TEST(LearnLocalExperts, ExpertsShareTheValidatedHyperparametersAndAreValidated) {
+  ExperimentConfig cfg = short_config();
+  cfg.excitation.experts = 3;
+  cfg.excitation.active_experts = 2;
+  cfg.excitation.num_basis = 20;
+  experiment::LearnOptions lo;
+  const experiment::LearningReport rep = experiment::learn(cfg, kRepo, lo);
+  ASSERT_TRUE(rep.local);
+  const gp::LocalGpModel& m = *rep.local;
+  EXPECT_EQ(m.num_experts(), 3);
+  EXPECT_EQ(m.active_experts(), 2);
+  // the gate sees (q, qd), not qdd
+  for (int i = 0; i < 4; ++i) EXPECT_GT(m.gate_scale()[i], 0.0) << i;
+  for (int i = 4; i < 6; ++i) EXPECT_EQ(m.gate_scale()[i], 0.0) << i;
+  for (const gp::GpModel& e : m.experts())
+    for (int c = 0; c < 2; ++c) {
+      // the same, up to the rounding of the fit's normalized units and back
+      EXPECT_TRUE(e.hyper(c).lengthscales.isApprox(rep.model.hyper(c).lengthscales, 1e-12)) << c;
+      EXPECT_NEAR(e.hyper(c).noise_var, rep.model.hyper(c).noise_var, 1e-12 * rep.model.hyper(c).noise_var) << c;
+      EXPECT_LE(e.num_basis(c), 20);
+      EXPECT_EQ(e.channel(c).sqrt_w[5], 0.0);  // qdd_u masked, as in the single GP
+    }
+  const Eigen::VectorXd err = experiment::rms_error(m, rep.validation);
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_NEAR(rep.local_validation_error[c], err[c] / rep.validation_report.target_rms[c], 1e-12) << c;
+    EXPECT_LE(rep.local_validation_error[c], rep.validation_report.bound[c]) << c;
+  }
+  // the controller loads the file as local experts (make_controller, as peic_controller)
+  const std::string file = std::string(PEIC_BINARY_DIR) + "/learning_test_local_" + std::to_string(::getpid()) + ".gpm";
+  gp::save_model(m, file);
+  control::ControllerSetup setup = cfg.controller;
+  setup.gp_model = file;
+  const control::ControllerStack stack = control::make_controller(setup, kRepo);
+  std::remove(file.c_str());
+  EXPECT_TRUE(stack.local_gp);
+  EXPECT_FALSE(stack.gp);
+  control::SensorReading reading;
+  reading.q = VecNd::Zero(2);
+  reading.qd = VecNd::Zero(2);
+  control::Command cmd;
+  stack.controller->step(reading, 0.0, cmd);
+  EXPECT_TRUE(cmd.u.allFinite());
+  // refit: the same rows and hyperparameters, another M
+  const gp::GpModel r = experiment::refit(rep, cfg, 30);
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_EQ(r.num_basis(c), 30);
+    EXPECT_TRUE(r.hyper(c).lengthscales.isApprox(rep.model.hyper(c).lengthscales, 1e-12));
+  }
+}
+
+TEST(LearnLocalExperts, BadValuesNameTheKey) {
+  const std::string line = kValidationLine;
+  expect_file_error(config_variant(line, "  experts: 0\n" + line), "excitation.experts");
+  expect_file_error(config_variant(line, "  experts: 4\n  active_experts: 0\n" + line), "excitation.active_experts");
+  expect_file_error(config_variant(line, "  experts: 40\n  active_experts: 9\n" + line), "excitation.active_experts");
 }
 
 experiment::FitRefused refused(const ExperimentConfig& cfg, const experiment::LearnOptions& lo) {

@@ -1,5 +1,6 @@
-// libFuzzer target: GP model files (.gpm, peic::gp::deserialize_model). A model
-// that loads must also answer a query without touching memory it does not own.
+// libFuzzer target: GP model files (.gpm, peic::gp::deserialize_model and, for local GP
+// experts, deserialize_local_model). A model that loads must also answer a query without
+// touching memory it does not own.
 // So that mutations reach the payload parser instead of stopping at the checksum,
 // an input with the magic and a zero reserved field gets its header's payload size
 // and FNV-1a checksum fixed up first (a non-zero reserved field leaves the header
@@ -11,6 +12,7 @@
 
 #include "peic/core/error.hpp"
 #include "peic/gp/model_file.hpp"
+#include "peic/gp/local.hpp"
 #include "peic/gp/predict.hpp"
 
 namespace {
@@ -28,22 +30,31 @@ void fix_header(std::string& b) {
   std::memcpy(&b[24], &h, 8);
 }
 
+/// A loaded model answers a query at 0 with a variance >= 0 (never NaN), either kind.
+template <class Model, class Workspace>
+void query(const Model& model) {
+  Workspace ws(model);
+  const Eigen::VectorXd x = Eigen::VectorXd::Zero(model.input_dim());
+  Eigen::VectorXd mean(model.num_outputs()), var(model.num_outputs());
+  peic::gp::predict(model, ws, x, mean, var);
+  for (int c = 0; c < model.num_outputs(); ++c) {
+    if (!(var[c] >= 0.0)) __builtin_trap();  // the documented guarantee: never NaN, never negative
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string bytes(reinterpret_cast<const char*>(data), size);
   fix_header(bytes);
   try {
-    const peic::gp::GpModel model = peic::gp::deserialize_model(bytes, "fuzz.gpm");
-    peic::gp::GpWorkspace ws(model);
-    const Eigen::VectorXd x = Eigen::VectorXd::Zero(model.input_dim());
-    Eigen::VectorXd mean(model.num_outputs()), var(model.num_outputs());
-    peic::gp::predict(model, ws, x, mean, var);
-    for (int c = 0; c < model.num_outputs(); ++c) {
-      if (!(var[c] >= 0.0)) __builtin_trap();  // the documented guarantee: never NaN, never negative
-    }
+    query<peic::gp::GpModel, peic::gp::GpWorkspace>(peic::gp::deserialize_model(bytes, "fuzz.gpm"));
   } catch (const peic::Error&) {
     // a clear, expected refusal
+  }
+  try {  // either kind of file (a single GP loads as one expert)
+    query<peic::gp::LocalGpModel, peic::gp::LocalGpWorkspace>(peic::gp::deserialize_local_model(bytes, "fuzz.gpm"));
+  } catch (const peic::Error&) {
   }
   return 0;
 }

@@ -22,7 +22,8 @@ def doubles(*v):
     return struct.pack('<%dd' % len(v), *v)
 
 
-def model(path, inputs, outputs, sparse, flags, M, rng):
+def payload(inputs, outputs, sparse, flags, M, rng):
+    """A single GP's payload (format version 1's whole payload)."""
     nx = len(inputs)
     p = struct.pack('<IIIIq', nx, len(outputs), sparse, flags, 40)
     for n in inputs + outputs:
@@ -40,9 +41,28 @@ def model(path, inputs, outputs, sparse, flags, M, rng):
             for r in range(c, M):
                 F[c * M + r] = rng.uniform(0.1, 1.0) if r == c else rng.uniform(-0.3, 0.3)
         p += doubles(*F)
-    header = b'PEICGPM\n' + struct.pack('<IIQQ', 1, 0, len(p), fnv1a64(p))
+    return p
+
+
+def write(path, version, p):
+    header = b'PEICGPM\n' + struct.pack('<IIQQ', version, 0, len(p), fnv1a64(p))
     with open(path, 'wb') as f:
         f.write(header + p)
+
+
+def model(path, inputs, outputs, sparse, flags, M, rng):
+    write(path, 1, payload(inputs, outputs, sparse, flags, M, rng))
+
+
+def local_model(path, inputs, outputs, K, L, M, rng):
+    """Format version 2, kind 1: local GP experts (include/peic/gp/model_file.hpp)."""
+    nx = len(inputs)
+    p = struct.pack('<IIII', 1, K, L, nx) + doubles(*[0.5 + i for i in range(nx)])
+    p += doubles(*[rng.uniform(-1, 1) for _ in range(K * nx)])  # centers, column-major
+    for _ in range(K):
+        e = payload(inputs, outputs, 2, 3, M, rng)
+        p += struct.pack('<Q', len(e)) + e
+    write(path, 2, p)
 
 
 if __name__ == '__main__':
@@ -50,3 +70,4 @@ if __name__ == '__main__':
     model('corpus/gp_model/exact_2in_2out.gpm', ['q', 'qd'], ['ha', 'hu'], 0, 0, 4, rng)
     model('corpus/gp_model/sod_2in_1out.gpm', ['q', 'qd'], ['hu'], 1, 3, 3, rng)
     model('corpus/gp_model/vfe_3in_1out.gpm', ['q1', 'q2', 'qd1'], ['tau'], 2, 1, 2, rng)
+    local_model('corpus/gp_model/local_2in_2out.gpm', ['q', 'qd'], ['ha', 'hu'], 3, 2, 3, rng)

@@ -10,12 +10,14 @@
 #include "peic/control/residual_model.hpp"
 #include "peic/dynamics/model.hpp"
 #include "peic/gp/gp_model.hpp"
+#include "peic/gp/local.hpp"
 
 namespace peic::control {
 
 struct ControllerStack {
   std::unique_ptr<DynamicsModel> model;     ///< physical or nominal
-  std::unique_ptr<gp::GpModel> gp;          ///< model: gp
+  std::unique_ptr<gp::GpModel> gp;          ///< model: gp, a single-GP model file
+  std::unique_ptr<gp::LocalGpModel> local_gp;  ///< model: gp, a local-experts model file (gp/local.hpp)
   std::unique_ptr<ResidualModel> residual;  ///< model: gp
   std::unique_ptr<BalanceController> controller;
 };

@@ -52,6 +52,8 @@ struct ExcitationConfig {
   int max_iterations = 200;                ///< GP: L-BFGS iterations per start
   bool normalize = true;                   ///< GP: normalize inputs and targets
   std::string qdd_inputs = "auto";         ///< GP: which qdd entries of x each channel uses: auto | own | all (learning.hpp)
+  int experts = 1;                         ///< GP: > 1: local GP experts over regions of (q, qd) (gp/local.hpp), num_basis each
+  int active_experts = 2;                  ///< GP: experts blended per query (experts > 1)
   ValidationConfig validation;             ///< held-out validation and its bound
 };
 

@@ -58,6 +58,7 @@
 #include "peic/dynamics/model.hpp"
 #include "peic/experiment/closed_loop.hpp"
 #include "peic/gp/gp_model.hpp"
+#include "peic/gp/local.hpp"
 #include "peic/gp/train.hpp"
 
 namespace peic::experiment {
@@ -122,6 +123,7 @@ HoldoutSplit holdout_split(const Eigen::VectorXd& t, double block_s, int every, 
 
 /// RMS(mu(x) - y) per channel of `model` over the rows of d.
 Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d);
+Eigen::VectorXd rms_error(const gp::LocalGpModel& model, const LearningData& d);
 
 // ---- the pipeline -----------------------------------------------------------
 
@@ -185,6 +187,10 @@ struct LearningReport {
   LearningData validation;    ///< the held-out rows (never trained on)
   ValidationReport validation_report;
   gp::GpModel model;
+  /// excitation.experts > 1: local GP experts with model's hyperparameters (gp/local.hpp);
+  /// what peic_learn writes then. Its relative validation error per channel beside.
+  std::shared_ptr<const gp::LocalGpModel> local;
+  Eigen::VectorXd local_validation_error;
   int half_window = 0;        ///< Savitzky-Golay half window [samples]
   std::vector<std::vector<int>> qdd_used;  ///< per channel: the coordinates whose qdd enters it
   Eigen::VectorXd qdd_rms_error;  ///< diagnostics: RMS(qdd_sg - qdd_true) per coordinate (evaluation only)
@@ -193,6 +199,16 @@ struct LearningReport {
   Eigen::VectorXd target_rms;     ///< RMS(H^e) per channel over all usable rows
   double collect_seconds = 0.0, train_seconds = 0.0;  ///< wall time
 };
+
+/// The GP of a learned report refit on its training rows (rep.train, the same qdd masks) with
+/// rep.model's hyperparameters held fixed and M inducing points per channel chosen from the
+/// rows (gp::fit without optimization): M changes, the kernel does not. Needs every channel on
+/// the same inputs (qdd_inputs auto or all); throws peic::Error otherwise.
+gp::GpModel refit(const LearningReport& rep, const ExperimentConfig& cfg, int M, std::uint64_t seed = 1);
+/// The same as K local experts over regions of (q, qd) (gp::fit_local), M inducing points each,
+/// L blended per query. What learn() builds for excitation.experts > 1.
+gp::LocalGpModel refit_local(const LearningReport& rep, const ExperimentConfig& cfg, int M, int K, int L,
+                             std::uint64_t seed = 1);
 
 /// Step 1 only: the collection run of an experiment config with an excitation section.
 RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double duration_s = -1.0);

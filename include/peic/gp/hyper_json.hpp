@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "peic/gp/gp_model.hpp"
+#include "peic/gp/local.hpp"
 
 namespace peic::gp {
 
@@ -21,6 +22,9 @@ std::vector<NamedHyper> read_hyper_json(const std::string& path);
 ///   "prior_mean", "jitter", "n_basis"}], "inputs", "n_train", "n_basis", "sparse", "normalize_inputs",
 ///   "normalize_targets", "format_version"}; hyperparameters in raw units.
 std::string model_info_json(const GpModel& model);
+/// {"format_version", "kind": "local", "experts", "active_experts", "gate_scale", "centers",
+///  "expert_models": [each expert's model_info_json]} (local.hpp).
+std::string model_info_json(const LocalGpModel& model);
 
 /// hyper.json text for the model's hyperparameters (round trip with read_hyper_json).
 std::string hyper_json(const GpModel& model);
