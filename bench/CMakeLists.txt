@@ -42,3 +42,8 @@ if(TARGET peic_cli AND TARGET peic_lcm)
   add_executable(peic_lcm_pingpong floor/lcm_pingpong.cpp)
   target_link_libraries(peic_lcm_pingpong PRIVATE peic_cli peic::lcm peic::peic)
 endif()
+# peic_gp_study (study/): accuracy per microsecond of the learned models (bench/README.md).
+if(TARGET peic_cli AND TARGET peic_experiment_lib)
+  add_executable(peic_gp_study study/gp_study.cpp)
+  target_link_libraries(peic_gp_study PRIVATE peic_cli peic_experiment_lib)
+endif()
