@@ -316,7 +316,7 @@ PYBIND11_MODULE(_peic, m) {
            [](const gp::GpModel& g, const std::string& path, const std::string& ns) { gp::export_header(g, path, ns); },
            py::arg("path"), py::arg("namespace") = "peic_gp_model",
            "Writes the model as a C++ header of constexpr arrays (peic/gp/static_model.hpp).")
-      .def("info_json", &gp::model_info_json, "What peic_gp info prints (JSON text).")
+      .def("info_json", [](const gp::GpModel& g) { return gp::model_info_json(g); }, "What peic_gp info prints (JSON text).")
       .def_property_readonly("input_dim", &gp::GpModel::input_dim)
       .def_property_readonly("num_outputs", &gp::GpModel::num_outputs)
       .def_property_readonly("input_names", &gp::GpModel::input_names)
