@@ -71,8 +71,9 @@ void on_alarm(int) {}  // interrupts a blocking read (handle mode's guard), noth
 
 struct Options {
   std::string role, mode, url = peic::lcm::kDefaultUrl, json, ready_file, rt_policy = "ignore";
-  double period_us = 2500.0, duration_s = 10.0, idle_s = 5.0;
+  double period_us = 2500.0, duration_s = 10.0, idle_s = 5.0, substep_us = 0.0;
   int warmup = 40, joints = 2, inputs = 1, priority = 80, cpu = -1;
+  bool receive_threads_inherit = false;  // pong, thread mode: real time before subscribing
 };
 
 /// The URL's group and port and its recv_buf_size (udpm://GROUP:PORT?...); false if not udpm.
@@ -154,15 +155,19 @@ peic::cli::Json thread_policies() {
   while (dirent* e = ::readdir(d)) {
     if (e->d_name[0] == '.') continue;
     const int tid = std::atoi(e->d_name);
-    std::string comm;
+    std::string comm, line, cpus;
     std::ifstream(std::string("/proc/self/task/") + e->d_name + "/comm") >> comm;
+    std::ifstream status(std::string("/proc/self/task/") + e->d_name + "/status");
+    while (std::getline(status, line))
+      if (line.rfind("Cpus_allowed_list:", 0) == 0) cpus = line.substr(line.find_first_not_of(" \t", 18));
     sched_param sp{};
     const int pol = sched_getscheduler(tid);
     sched_getparam(tid, &sp);
     out.push_back({{"tid", tid},
                    {"comm", comm},
                    {"policy", pol == SCHED_FIFO ? "fifo" : pol == SCHED_RR ? "rr" : "other"},
-                   {"priority", sp.sched_priority}});
+                   {"priority", sp.sched_priority},
+                   {"cpus", cpus}});
   }
   ::closedir(d);
   return out;
@@ -241,11 +246,14 @@ int run_pong(const Options& o, const std::function<void()>& ready) {
   Messages m(o);
   const std::int64_t idle_ns = static_cast<std::int64_t>(o.idle_s * 1e9);
   if (o.mode == "thread") {
-    // peic_controller's order: subscribe, real time (this thread), then the receive thread
+    // peic_controller's order: subscribe (LCM starts its own receive thread), real time (this
+    // thread), then peic's receive thread; --receive-threads-inherit: real time first, so both
+    // receive threads run on this thread's CPU at its priority
+    const peic::rt::RealtimeOptions rto{peic::rt::parse_realtime_policy(o.rt_policy), o.priority, 256 * 1024, o.cpu};
+    if (o.receive_threads_inherit && !peic::rt::configure_realtime(rto).ok) return 1;
     peic::lcm::Node node(o.url);
     peic::lcm::StateListener states(node, kStateChannel, o.joints);
-    const peic::rt::RealtimeOptions rto{peic::rt::parse_realtime_policy(o.rt_policy), o.priority, 256 * 1024, o.cpu};
-    if (!peic::rt::configure_realtime(rto).ok) return 1;
+    if (!o.receive_threads_inherit && !peic::rt::configure_realtime(rto).ok) return 1;
     node.start();
     ready();
     peic::lcm::StateSample s;
@@ -392,9 +400,17 @@ int run_ping(const Options& o, const std::function<void()>& ready) {
   std::uint64_t cmd_version = 0;
   std::vector<std::uint8_t> dgram(65536);
   const std::int64_t t_start = peic::rt::monotonic_ns() + period_ns;
+  const std::int64_t substep_ns = static_cast<std::int64_t>(o.substep_us * 1e3);
+  // the end of the wait that starts now, at most `until`: the next substep (as peic_plant
+  // --realtime wakes for each physics step) or, without substeps, `until` itself
+  const auto slice_end = [&](std::int64_t until) {
+    if (substep_ns <= 0) return until;
+    const std::int64_t now = peic::rt::monotonic_ns();
+    return std::min(until, t_start + ((now - t_start) / substep_ns + 1) * substep_ns);
+  };
   for (std::int64_t k = 0; k < count + kEndStates && !g_stop.load(); ++k) {
     const std::int64_t tick = t_start + k * period_ns, next = tick + period_ns;
-    peic::rt::sleep_until_ns(tick);
+    while (peic::rt::monotonic_ns() < tick && !g_stop.load()) peic::rt::sleep_until_ns(slice_end(tick));
     if (commands && commands->read_newer(cmd, &cmd_version)) ps.record(cmd.sequence, cmd.receive_ns);
     const bool end = k >= count;
     const int len = m.encode_state(k, end, o.period_us);
@@ -405,8 +421,8 @@ int run_ping(const Options& o, const std::function<void()>& ready) {
     // wait in this thread for the answer to k, at most until the next period
     while (ps.last_answered < k && peic::rt::monotonic_ns() < next && !g_stop.load()) {
       if (o.mode == "handle") {
-        const std::int64_t left_us = (next - peic::rt::monotonic_ns()) / 1000;
-        if (left_us <= 0) break;
+        const std::int64_t left_us = (slice_end(next) - peic::rt::monotonic_ns()) / 1000;
+        if (left_us <= 0) continue;
         itimerval it{};
         it.it_value.tv_usec = static_cast<suseconds_t>(left_us);
         setitimer(ITIMER_REAL, &it, nullptr);  // the guard: a lost answer ends the wait
@@ -415,7 +431,7 @@ int run_ping(const Options& o, const std::function<void()>& ready) {
         setitimer(ITIMER_REAL, &off, nullptr);
         continue;
       }
-      if (!wait_readable(fd, next)) break;
+      if (!wait_readable(fd, slice_end(next))) continue;
       if (o.mode == "poll") {
         lcm_handle(lc);
         continue;
@@ -475,6 +491,11 @@ int main(int argc, char** argv) {
   app.add_option("--period-us", o.period_us, "ping: time between states (default 2500, the Furuta's 400 Hz)")
       ->option_text("US")
       ->check(peic::cli::in_range(50, 1e7));
+  app.add_option("--substep-us", o.substep_us,
+                 "ping: wake every US between the states, as peic_plant --realtime wakes for each physics\n"
+                 "step (bench/loop passes the plant's timestep; default 0: sleep the whole period)")
+      ->option_text("US")
+      ->check(peic::cli::in_range(0, 1e7));
   app.add_option("--duration", o.duration_s, "ping: seconds of timed states after the warm-up (default 10)")
       ->option_text("S")
       ->check(peic::cli::in_range(0.01, 86400));
@@ -499,6 +520,9 @@ int main(int argc, char** argv) {
   app.add_option("--cpu", o.cpu, "pin the main thread to this CPU (default: not pinned)")
       ->option_text("N")
       ->check(peic::cli::in_range(0, 4095));
+  app.add_flag("--receive-threads-inherit", o.receive_threads_inherit,
+               "pong, thread mode: real time (--realtime, --cpu) before subscribing, so LCM's receive thread and\n"
+               "peic's run on the main thread's CPU at its priority (peic_controller subscribes first)");
   app.add_option("--json", o.json, "write the figures (ping) and each thread's scheduling policy here")
       ->option_text("FILE");
   app.add_option("--ready-file", o.ready_file, "written once subscribed and waiting (peic.launch)")->option_text("FILE");
