@@ -47,3 +47,15 @@ if(TARGET peic_cli AND TARGET peic_experiment_lib)
   add_executable(peic_gp_study study/gp_study.cpp)
   target_link_libraries(peic_gp_study PRIVATE peic_cli peic_experiment_lib)
 endif()
+
+# Their tests (test/apps/bench_programs_test.py: conventions, bad input, the ping-pong in each
+# mode), registered here because bench/ is configured after test/.
+if(PEIC_BUILD_TESTS AND TARGET peic_lcm_pingpong AND TARGET peic_gp_study)
+  foreach(t Usage.test_help_exits_0_on_stdout Usage.test_bad_values_are_usage_errors
+            Usage.test_bad_input_says_what_is_wrong PingPong.test_every_mode_answers_and_reports_its_threads)
+    add_test(NAME bench_programs.${t}
+      COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/apps/bench_programs_test.py
+              --bin ${CMAKE_CURRENT_BINARY_DIR} --repo ${PROJECT_SOURCE_DIR} ${t})
+    set_tests_properties(bench_programs.${t} PROPERTIES LABELS integration TIMEOUT 180)
+  endforeach()
+endif()

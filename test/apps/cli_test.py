@@ -169,17 +169,22 @@ class Usage(unittest.TestCase):
                     line = self.run_usage(name, sub + ["--no-such-option", "1"])
                     self.assertIn("unknown option --no-such-option", line)
 
+    def check_help(self, name):
+        """--help: the usage and the exit statuses on stdout, nothing on stderr, exit 0."""
+        r = subprocess.run([tool(name), "--help"], capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(r.stderr, "")
+        self.assertIn("sage", r.stdout)
+        self.assertIn("xit status", r.stdout)
+        return r.stdout
+
     def test_help_exits_0_on_stdout(self):
         with tempfile.TemporaryDirectory() as tmp:
             for name in programs(tmp):
                 with self.subTest(program=name):
-                    r = subprocess.run([tool(name), "--help"], capture_output=True, text=True, timeout=30)
-                    self.assertEqual(r.returncode, 0, r.stderr)
-                    self.assertEqual(r.stderr, "")
-                    self.assertIn("sage", r.stdout)
-                    self.assertIn("xit status", r.stdout)
+                    out = self.check_help(name)
                     if name in ("peic_plant", "peic_controller", "peic_lcm_fault_proxy"):
-                        self.assertIn("--ready-file", r.stdout)
+                        self.assertIn("--ready-file", out)
 
     def test_excluded_and_checked_values_are_usage_errors(self):
         cfg = config("furuta_eic_physical.yaml")
