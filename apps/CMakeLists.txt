@@ -25,7 +25,7 @@ endif()
 add_library(peic_cli STATIC common/cli.cpp common/summary_json.cpp)
 set_target_properties(peic_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)  # also in the Python module
 target_include_directories(peic_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json Eigen3::Eigen)  # gains_json: control/gains.hpp
 target_compile_definitions(peic_cli PRIVATE
   PEIC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}"
   PEIC_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/peic")
@@ -38,6 +38,9 @@ peic_app(peic_closed_loop SOURCES closed_loop_main.cpp LIBS peic_cli peic_experi
 # peic_error_bound: the ultimate bound of a run's external error, eq. (26) (Fig. 4(f)).
 peic_app(peic_error_bound SOURCES peic_error_bound.cpp LIBS peic_cli peic::peic)
 peic_app(peic_model_info SOURCES peic_model_info.cpp LIBS peic_cli peic::peic peic::sim)
+# peic_design: gains (or LQR weights) designed from the model (control/design.hpp); reads the
+# experiment file's sensors, so the experiment loader.
+peic_app(peic_design SOURCES peic_design.cpp LIBS peic_cli peic_experiment_lib)
 
 # The two processes of a run over LCM: the MuJoCo plant and the real-time controller.
 # Each sees only its own side (test/apps/walls_test.py): the controller no MuJoCo, the plant no control/.

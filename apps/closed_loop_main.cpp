@@ -74,12 +74,20 @@ int main(int argc, char** argv) {
                            : "bounded",
                 log.steps, log.steps / cfg.run().rate_hz, log.bem_failures, log.bem_timeouts, log.saturations);
     auto unit = [&](int i) { return cfg.run().description.unit(i); };
-    for (int i = 0; i < log.n; ++i)
-      std::printf("  |e_a%d| = %.4f +- %.4f %s (max %.4f)\n", i + 1, s.mean_abs_ea[i], s.std_abs_ea[i], unit(i),
-                  s.max_abs_ea[i]);
-    for (int i = 0; i < log.m; ++i)
-      std::printf("  |e_u%d| = %.4f +- %.4f %s (max %.4f), max |q_u| %.4f\n", i + 1, s.mean_abs_eu[i], s.std_abs_eu[i],
-                  unit(log.n + i), s.max_abs_eu[i], s.max_abs_qu);
+    if (s.empty()) {  // the run ended before the window: nothing to average (never 0 +- 0)
+      const std::string why = log.failed ? "failed at t = " + std::to_string(log.fail_time) + " s" : "the run is shorter";
+      for (int i = 0; i < log.n; ++i)
+        std::printf("  |e_a%d| = no samples in t >= %g s (%s)\n", i + 1, stats_from, why.c_str());
+      for (int i = 0; i < log.m; ++i)
+        std::printf("  |e_u%d| = no samples in t >= %g s (%s)\n", i + 1, stats_from, why.c_str());
+    } else {
+      for (int i = 0; i < log.n; ++i)
+        std::printf("  |e_a%d| = %.4f +- %.4f %s (max %.4f)\n", i + 1, s.mean_abs_ea[i], s.std_abs_ea[i], unit(i),
+                    s.max_abs_ea[i]);
+      for (int i = 0; i < log.m; ++i)
+        std::printf("  |e_u%d| = %.4f +- %.4f %s (max %.4f), max |q_u| %.4f\n", i + 1, s.mean_abs_eu[i],
+                    s.std_abs_eu[i], unit(log.n + i), s.max_abs_eu[i], s.max_abs_qu);
+    }
     if (!csv.empty()) experiment::write_csv(log, csv);
     return log.failed ? 1 : 0;
   } catch (const std::exception& e) {

@@ -517,16 +517,7 @@ int main(int argc, char** argv) {
       j["m"] = m;
       j["balance_loss_limit"] = cfg.run.balance_loss_limit;
       j["reference_ramp_s"] = cfg.trajectory.ramp();
-      Json gains;
-      const auto& g = cfg.gains;
-      const std::pair<const char*, const std::vector<peic::control::ScheduledGain>*> all[] = {
-          {"kp1", &g.kp1}, {"kd1", &g.kd1}, {"kp2", &g.kp2}, {"kd2", &g.kd2}};
-      for (const auto& [name, list] : all) {
-        Json a = Json::array();
-        for (const auto& k : *list) a.push_back({{"k0", k.k0}, {"k1", k.k1}, {"min", k.min}, {"max", k.max}});
-        gains[name] = a;
-      }
-      j["gains"] = gains;
+      j["gains"] = peic::cli::gains_json(cfg.gains);
       j["realtime"] = {{"fifo", rts.fifo}, {"memory_locked", rts.memory_locked}};
       j["cycles"] = cycles;
       j["steps"] = steps;

@@ -14,6 +14,7 @@
 #include "common/cli.hpp"
 #include "common/summary_json.hpp"
 #include "peic/control/analysis.hpp"
+#include "peic/core/error.hpp"
 #include "peic/control/config.hpp"
 #include "peic/control/controller_stack.hpp"
 #include "peic/control/error_bound.hpp"
@@ -82,6 +83,9 @@ int main(int argc, char** argv) {
   try {
     peic::control::ControllerSetup cfg = peic::control::load_controller_setup(config);
     if (!gp_model.empty()) cfg.gp_model = peic::cli::absolute(gp_model);
+    if (cfg.law == peic::control::ControlLaw::kLqr)
+      throw peic::FileError(config, "controller.law: the bound of eq. (26) is the EIC/PEIC external loop's "
+                                    "(its PD gains k_p1, k_d1); law lqr has none");
     const peic::control::ControllerStack stack = peic::control::make_controller(cfg, peic::cli::data_root(repo_arg));
     const int N = stack.model->dof(), n = stack.model->num_actuated();
     const peic::control::ControllerConfig cc = cfg.controller_config();

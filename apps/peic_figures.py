@@ -6,6 +6,7 @@ Used by peic_experiment (furuta, leg, all); also runnable on an output dir:
 
 import csv
 import json
+import math
 import os
 import sys
 
@@ -39,6 +40,16 @@ def _plt():
     return plt
 
 
+def stat_cell(run, k):
+    """mean ± std of |e_k| over a run's statistics window; a window without samples says so."""
+    m, sd = run["e_abs_mean"][k], run["e_abs_std"][k]
+    if m is None or sd is None or not (math.isfinite(m) and math.isfinite(sd)):
+        why = f"failed at t = {run['diverge_time_s']:.2f} s" if run.get("diverged") and run.get("diverge_time_s") else \
+            "none in the window"
+        return f"no samples ({why})"
+    return f"{m:.3f} ± {sd:.3f}"
+
+
 def table_i_markdown(runs):
     """Table I as the paper lays it out, measured beside the paper's numbers."""
     order = [("eic-gp", "n1"), ("eic-gp", "n2"), ("eic-model", "physical")]
@@ -54,7 +65,7 @@ def table_i_markdown(runs):
             if r is None:
                 meas.append("—")
             else:
-                cell = f"{r['e_abs_mean'][k]:.3f} ± {r['e_abs_std'][k]:.3f}"
+                cell = stat_cell(r, k)
                 if r["diverged"]:
                     cell += f" (diverged at {r['diverge_time_s']:.1f} s)"
                 meas.append(cell)

@@ -107,6 +107,13 @@ Json report_json(const std::string& config, const std::string& out, std::uint64_
     j["training_rows"] = rep->train.X.rows();
     j["collect_seconds"] = rep->collect_seconds;
     j["train_seconds"] = rep->train_seconds;
+    Json rounds = Json::array();
+    for (const auto& r : rep->rounds)
+      rounds.push_back({{"round", r.round}, {"controller", r.controller}, {"episodes", r.episodes},
+                        {"failed_episodes", r.failed_episodes}, {"seconds", r.seconds}, {"completed", r.completed},
+                        {"mean_excitation_scale", r.mean_excitation_scale}, {"validation_error", vec_json(r.validation_error)},
+                        {"accepted", r.accepted}});
+    j["rounds"] = rounds;
   }
   return j;
 }
@@ -117,7 +124,7 @@ int main(int argc, char** argv) {
   peic::cli::App app("peic_learn", kUsage, kFooter);
   std::string config, out, repo_arg, plant_model, csv, data, report, max_error;
   double duration = -1.0;
-  long seed = 1, attempts = 0;
+  long seed = 1, attempts = 0, rounds = 1, episodes = 40;
   bool quiet = false;
   std::string from_log, state_channel = "PEIC_STATE";
   app.add_option("--config", config,
@@ -157,6 +164,16 @@ int main(int argc, char** argv) {
       ->option_text("FILE");
   app.add_option("--state-channel", state_channel, "--from-log with an LCM log: the plant's state channel (default PEIC_STATE)")
       ->option_text("NAME");
+  app.add_option("--rounds", rounds,
+                 "learn in rounds (default 1: one collection): round 1 under the stabilizer, each later round\n"
+                 "under this config's own controller with the last round's GP; many short episodes from rest\n"
+                 "where nothing holds the plant long, the excitation backing off near a limit; every round\n"
+                 "relearns on all episodes so far and is validated (configs/README.md, \"Rounds\")")
+      ->option_text("K")
+      ->check(peic::cli::in_range(1, 20));
+  app.add_option("--episodes", episodes, "with --rounds: at most this many episodes per round (default 40)")
+      ->option_text("N")
+      ->check(peic::cli::in_range(1, 1000));
   app.add_flag("--quiet", quiet, "no progress output");
   app.parse_or_exit(argc, argv);
   const std::string repo = peic::cli::data_root(repo_arg);
@@ -183,13 +200,16 @@ int main(int argc, char** argv) {
       }
     }
     lo.attempts = static_cast<int>(attempts);
+    lo.rounds = static_cast<int>(rounds);
+    lo.max_episodes = static_cast<int>(episodes);
     if (!plant_model.empty()) {
       if (!std::filesystem::exists(plant_model)) throw FileError(plant_model, "--plant-model: no such file");
       lo.plant_model = std::filesystem::absolute(plant_model).string();
     }
     if (!quiet) lo.log = [](const std::string& s) { std::fprintf(stderr, "peic_learn: %s\n", s.c_str()); };
     if (!from_log.empty()) {
-      if (!plant_model.empty() || duration > 0) app.fail("--from-log trains on the record: no --plant-model or --duration");
+      if (!plant_model.empty() || duration > 0 || rounds > 1)
+        app.fail("--from-log trains on the record: no --plant-model, --duration or --rounds");
       if (!cfg.excitation.present)
         throw FileError(config, "excitation: missing section (it holds the learning settings --from-log uses)");
       const RobotDescription& rd = cfg.run().description;

@@ -34,7 +34,8 @@ if(PEIC_BUILD_APPS)
   peic_test_area(dynamics unit peic::sim)
   peic_test_area(sim unit peic::sim)
   # The control-law tests are unit tests too; the closed-loop ones only stability tests.
-  set(PEIC_UNIT_TESTS_control laws_test gp_residual_test analysis_test config_test error_bound_test learning_test)
+  set(PEIC_UNIT_TESTS_control laws_test gp_residual_test analysis_test config_test error_bound_test learning_test
+      design_test)
   peic_test_area(control stability peic::sim)
   peic_test_area(lcm unit peic::lcm)
   peic_test_area(apps integration peic::sim peic::lcm)

@@ -1,6 +1,9 @@
 // Strict YAML loader of the controller's part of an experiment file (configs/README.md).
 #include "peic/control/config.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "control/sines_reader.hpp"
 #include "core/config_reader.hpp"
 
@@ -45,11 +48,12 @@ control::ControllerSetup load_checked(const std::string& path) {
 
   const YAML::Node ctl = r.need(root, "", "controller");
   r.check_keys(ctl, "controller",
-               {"law", "model", "nominal", "gp_model", "gp_qdd_beyond_data", "balance_coords", "bem", "gains"});
+               {"law", "model", "nominal", "gp_model", "gp_qdd_beyond_data", "balance_coords", "bem", "gains", "lqr"});
   const std::string law = r.str(r.need(ctl, "controller", "law"), "controller.law");
   if (law == "eic") c.law = control::ControlLaw::kEic;
   else if (law == "peic") c.law = control::ControlLaw::kPeic;
-  else r.fail("controller.law", "expected eic or peic, got '" + law + "'");
+  else if (law == "lqr") c.law = control::ControlLaw::kLqr;
+  else r.fail("controller.law", "expected eic, peic or lqr, got '" + law + "'");
   const std::string model = r.str(r.need(ctl, "controller", "model"), "controller.model");
   if (model == "physical") c.model = ControllerModelKind::kPhysical;
   else if (model == "nominal") c.model = ControllerModelKind::kNominal;
@@ -94,12 +98,28 @@ control::ControllerSetup load_checked(const std::string& path) {
   }
   if (!(c.bem_filter_hz >= 0.0) || c.bem_filter_hz >= 0.5 * run.rate_hz)
     r.fail("controller.bem.filter_hz", "expected 0 (off) or a cutoff in (0, rate_hz / 2)");
-  const YAML::Node g = r.need(ctl, "controller", "gains");
-  r.check_keys(g, "controller.gains", {"kp1", "kd1", "kp2", "kd2"});
-  c.gains.kp1 = read_gains(r, r.need(g, "controller.gains", "kp1"), "controller.gains.kp1", n);
-  c.gains.kd1 = read_gains(r, r.need(g, "controller.gains", "kd1"), "controller.gains.kd1", n);
-  c.gains.kp2 = read_gains(r, r.need(g, "controller.gains", "kp2"), "controller.gains.kp2", m);
-  c.gains.kd2 = read_gains(r, r.need(g, "controller.gains", "kd2"), "controller.gains.kd2", m);
+  if (c.law == control::ControlLaw::kLqr) {
+    // the LQR's weights (diagonals of Q: q then qd, 2N entries; R: n entries); no EIC gains
+    if (ctl["gains"]) r.fail("controller.gains", "law lqr takes controller.lqr {q, r}, not EIC gains");
+    const YAML::Node l = r.need(ctl, "controller", "lqr");
+    r.check_keys(l, "controller.lqr", {"q", "r"});
+    const std::vector<double> q = r.numbers(r.need(l, "controller.lqr", "q"), "controller.lqr.q");
+    const std::vector<double> rr = r.numbers(r.need(l, "controller.lqr", "r"), "controller.lqr.r");
+    if (int(q.size()) != 2 * (n + m) || !std::all_of(q.begin(), q.end(), [](double v) { return v >= 0 && std::isfinite(v); }))
+      r.fail("controller.lqr.q", "expected 2N = " + std::to_string(2 * (n + m)) + " finite weights >= 0 (q, then qd)");
+    if (int(rr.size()) != n || !std::all_of(rr.begin(), rr.end(), [](double v) { return v > 0 && std::isfinite(v); }))
+      r.fail("controller.lqr.r", "expected n = " + std::to_string(n) + " finite weights > 0");
+    c.lqr_q = Eigen::Map<const Eigen::VectorXd>(q.data(), q.size());
+    c.lqr_r = Eigen::Map<const Eigen::VectorXd>(rr.data(), rr.size());
+  } else {
+    if (ctl["lqr"]) r.fail("controller.lqr", "only for law lqr");
+    const YAML::Node g = r.need(ctl, "controller", "gains");
+    r.check_keys(g, "controller.gains", {"kp1", "kd1", "kp2", "kd2"});
+    c.gains.kp1 = read_gains(r, r.need(g, "controller.gains", "kp1"), "controller.gains.kp1", n);
+    c.gains.kd1 = read_gains(r, r.need(g, "controller.gains", "kd1"), "controller.gains.kd1", n);
+    c.gains.kp2 = read_gains(r, r.need(g, "controller.gains", "kp2"), "controller.gains.kp2", m);
+    c.gains.kd2 = read_gains(r, r.need(g, "controller.gains", "kd2"), "controller.gains.kd2", m);
+  }
 
   // The physical model's URDF; the MJCF beside it is the plant's (sim/plant_setup.hpp).
   // A robot file gives both (its urdf and mjcf); the experiment's `plant` may replace either.
@@ -120,7 +140,14 @@ control::ControllerSetup load_checked(const std::string& path) {
 
 }  // namespace
 
-const char* to_string(control::ControlLaw law) { return law == control::ControlLaw::kEic ? "eic" : "peic"; }
+const char* to_string(control::ControlLaw law) {
+  switch (law) {
+    case control::ControlLaw::kEic: return "eic";
+    case control::ControlLaw::kPeic: return "peic";
+    case control::ControlLaw::kLqr: return "lqr";
+  }
+  return "?";
+}
 const char* to_string(ControllerModelKind k) {
   switch (k) {
     case ControllerModelKind::kPhysical: return "physical";
@@ -143,6 +170,8 @@ ControllerConfig ControllerSetup::controller_config() const {
   c.bem_filter_hz = bem_filter_hz;
   c.rate_hz = run.rate_hz;
   c.balance_coords = balance_coords;
+  c.lqr_q = lqr_q;
+  c.lqr_r = lqr_r;
   return c;
 }
 

@@ -1,5 +1,7 @@
 #include "peic/control/controller.hpp"
 
+#include "peic/control/linearization.hpp"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
@@ -20,12 +22,44 @@ ControllerModel::ControllerModel(const RobotModel& robot_model, ControllerConfig
                          "the model has n = " + std::to_string(n) + ", m = " + std::to_string(m));
   need(config.reference.size() == n, "reference has " + std::to_string(config.reference.size()) +
                                          " coordinates, the model has n = " + std::to_string(n));
-  need(int(config.gains.kp1.size()) == n && int(config.gains.kd1.size()) == n, "k_p1, k_d1 need n entries");
-  need(int(config.gains.kp2.size()) == m && int(config.gains.kd2.size()) == m, "k_p2, k_d2 need m entries");
+  if (law != ControlLaw::kLqr) {
+    need(int(config.gains.kp1.size()) == n && int(config.gains.kd1.size()) == n, "k_p1, k_d1 need n entries");
+    need(int(config.gains.kp2.size()) == m && int(config.gains.kd2.size()) == m, "k_p2, k_d2 need m entries");
+  }
   need(config.u_max.size() == n && (config.u_max.array() > 0).all(), "input limits need n positive entries");
   need(config.rate_hz > 0, "rate_hz must be positive");
   bem_filter_a = std::exp(-2.0 * M_PI * config.bem_filter_hz / config.rate_hz);
   bem_derivative_a = std::exp(-2.0 * M_PI * config.bem_derivative_cutoff_hz / config.rate_hz);
+  if (law == ControlLaw::kLqr) {
+    const int N = n + m;
+    need(config.lqr_q.size() == 2 * N && (config.lqr_q.array() >= 0).all() && config.lqr_q.allFinite(),
+         "LQR: q needs 2N = " + std::to_string(2 * N) + " finite weights >= 0 (q, then qd)");
+    need(config.lqr_r.size() == n && (config.lqr_r.array() > 0).all() && config.lqr_r.allFinite(),
+         "LQR: r needs n = " + std::to_string(n) + " finite weights > 0");
+    // the equilibrium: q_a at the reference's offsets, q_u balanced at rest (eq. (20), v = 0)
+    std::unique_ptr<ResidualWorkspace> ws = robot.has_residual() ? robot.residual()->make_workspace() : nullptr;
+    VecNd q = VecNd::Zero(N), qd = VecNd::Zero(N), v = VecNd::Zero(n), qe = VecNd::Zero(m);
+    for (int i = 0; i < n; ++i) q[i] = config.reference.coordinates()[i].offset;
+    BemOptions bo = config.bem;
+    bo.time_budget_s = 0.0;
+    need(solve_bem(robot, ws.get(), bo, q, qd, v, qe).ok, "LQR: no balance equilibrium at rest (eq. (20)) to linearize at");
+    q.tail(m) = qe;
+    MatNd D(N, N);
+    VecNd H(N);
+    double x[3 * kMaxDof];
+    robot.evaluate_mean(q, qd, VecNd::Zero(N), D, H, x, ws.get());
+    const VecNd u_eq = H.head(n);
+    Eigen::MatrixXd Phi, Gam, K;
+    try {
+      const PlantJacobian J = plant_jacobian(robot, q, qd, u_eq);
+      zoh(J.Ap, J.Bp, 1.0 / config.rate_hz, Phi, Gam);
+      K = dlqr(Phi, Gam, Eigen::MatrixXd(config.lqr_q.asDiagonal()), Eigen::MatrixXd(config.lqr_r.asDiagonal()));
+    } catch (const std::invalid_argument& e) {
+      need(false, std::string("LQR about the equilibrium: ") + e.what());
+    }
+    lqr_gain = K;
+    lqr_q_eq = q;
+  }
   if (law == ControlLaw::kPeic) {
     if (int(config.balance_coords.size()) != m)
       throw std::invalid_argument("PEIC: balance_coords (q_au) needs m = " + std::to_string(m) + " indices");
@@ -389,14 +423,60 @@ void implicit_bem_derivatives(const ControllerModel& model, const SensorReading&
 
 }  // namespace
 
-void step(const ControllerModel& model, ControllerData& d, const SensorReading& s, double t, Command& out) noexcept {
+/// q_a^d and its derivatives at t, and the external errors (every law).
+static void reference_and_errors(const ControllerModel& model, ControllerData& d, const SensorReading& s,
+                                 double t) noexcept {
+  const int n = model.n();
+  model.config.reference.eval(t, d.qa_ref, d.qda_ref, d.qdda_ref);
+  d.e_a = s.q.head(n) - d.qa_ref;
+  d.ed_a = s.qd.head(n) - d.qda_ref;
+}
+
+/// ControlLaw::kLqr (controller.hpp): u = u_ff - K (x - x_ref) along the reference and its BEM.
+static void lqr_step(const ControllerModel& model, ControllerData& d, const SensorReading& s, double t, Command& out) noexcept {
   const ControllerConfig& cfg = model.config;
   const RobotModel& robot = model.robot;
   const int n = robot.n(), m = robot.m(), N = n + m;
-  // reference and external error
-  cfg.reference.eval(t, d.qa_ref, d.qda_ref, d.qdda_ref);
-  d.e_a = s.q.head(n) - d.qa_ref;
-  d.ed_a = s.qd.head(n) - d.qda_ref;
+  reference_and_errors(model, d, s, t);
+  reference_bem_derivatives(model, t, d);  // qe_ref[1] = qhat_u^e(t), qe_dot, qe_ddot
+  d.qe = d.qe_ref[1];
+  d.qe_solve = d.qe;
+  d.e_u = s.q.tail(m) - d.qe;
+  d.var.setZero(N);
+  d.ref_q.head(n) = d.qa_ref;
+  d.ref_q.tail(m) = d.qe;
+  d.ref_qd.head(n) = d.qda_ref;
+  d.ref_qd.tail(m) = d.qe_dot;
+  d.qdd_cmd.head(n) = d.qdda_ref;
+  d.qdd_cmd.tail(m) = d.qe_ddot;
+  robot.evaluate_mean(d.ref_q, d.ref_qd, d.qdd_cmd, d.D, d.H, d.x, d.residual_ws.get());
+  out.u_unsaturated = d.D.topRows(n) * d.qdd_cmd + d.H.head(n);
+  for (int i = 0; i < n; ++i) {
+    double fb = 0.0;
+    for (int j = 0; j < N; ++j)
+      fb += model.lqr_gain(i, j) * (s.q[j] - d.ref_q[j]) + model.lqr_gain(i, N + j) * (s.qd[j] - d.ref_qd[j]);
+    out.u_unsaturated[i] -= fb;
+  }
+  out.u = out.u_unsaturated.cwiseMax(-cfg.u_max).cwiseMin(cfg.u_max);
+  out.saturated = (out.u.array() != out.u_unsaturated.array()).any();
+  out.bem_ok = true;
+  if (out.saturated) ++d.saturations;
+  if (!out.u.allFinite()) out.u.setZero(n);
+  d.bem_failures = d.ref_bem_failures;
+  d.qdd_gp = d.qdd_cmd;
+  d.started = true;
+  ++d.steps;
+}
+
+void step(const ControllerModel& model, ControllerData& d, const SensorReading& s, double t, Command& out) noexcept {
+  if (model.law == ControlLaw::kLqr) {
+    lqr_step(model, d, s, t, out);
+    return;
+  }
+  const ControllerConfig& cfg = model.config;
+  const RobotModel& robot = model.robot;
+  const int n = robot.n(), m = robot.m(), N = n + m;
+  reference_and_errors(model, d, s, t);
   // S^gp at x = (q, qd, previous qdd*), eq. (16)
   robot.evaluate(s.q, s.qd, d.qdd_gp, d.D, d.H, d.var, d.x, d.residual_ws.get());
   // scheduled gains, eqs. (19), (21)

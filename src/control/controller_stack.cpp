@@ -44,6 +44,8 @@ ControllerStack make_controller(const ControllerSetup& cfg, const std::string& r
   try {
     if (cfg.law == ControlLaw::kEic)
       s.controller = std::make_unique<EicController>(rm, cfg.controller_config());
+    else if (cfg.law == ControlLaw::kLqr)
+      s.controller = std::make_unique<LqrController>(rm, cfg.controller_config());
     else
       s.controller = std::make_unique<PeicController>(rm, cfg.controller_config());
   } catch (const std::invalid_argument& e) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "peic/core/error.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
@@ -39,6 +40,7 @@ RunLog make_run_log(int n, int m, int K) {
     M->setZero(K, N);
   log.qa_ref.setZero(K, n);
   log.u.setZero(K, n);
+  log.excitation.setZero(K, n);
   log.qe.setZero(K, m);
   log.bem_ok.setZero(K);
   log.saturated.setZero(K);
@@ -114,10 +116,12 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
       u.setZero();  // the plant's watchdog
     }  // else: the plant holds the last input
     if (outage == 0 && !opt.excitation.empty()) {
+      const double scale = opt.excitation_scale ? opt.excitation_scale(th_true, controller.data()) : 1.0;
       for (int i = 0; i < n; ++i) {
         double x, xd, xdd;
         opt.excitation[i].eval(t, x, xd, xdd);
-        u[i] = std::clamp(u[i] + x, -u_max[i], u_max[i]);
+        log.excitation(k, i) = scale * x;
+        u[i] = std::clamp(u[i] + scale * x, -u_max[i], u_max[i]);
       }
     }
     // log the sample the controller saw and the input it produced
@@ -163,11 +167,13 @@ ErrorStats error_stats(const RunLog& log, double t_from) {
   int k0 = 0;
   while (k0 < log.steps && log.t[k0] < t_from) ++k0;
   const int K = std::max(0, log.steps - k0);
+  s.samples = K;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   auto stats = [&](const Eigen::MatrixXd& e, Eigen::VectorXd& mean, Eigen::VectorXd& sd, Eigen::VectorXd& mx) {
     const int c = static_cast<int>(e.cols());
-    mean.setZero(c);
-    sd.setZero(c);
-    mx.setZero(c);
+    mean.setConstant(c, nan);
+    sd.setConstant(c, nan);
+    mx.setConstant(c, nan);
     if (K == 0) return;
     const Eigen::MatrixXd a = e.middleRows(k0, K).cwiseAbs();
     mean = a.colwise().mean().transpose();
@@ -178,7 +184,7 @@ ErrorStats error_stats(const RunLog& log, double t_from) {
   const Eigen::MatrixXd eu = log.q_true.rightCols(m) - log.qe;
   stats(ea, s.mean_abs_ea, s.std_abs_ea, s.max_abs_ea);
   stats(eu, s.mean_abs_eu, s.std_abs_eu, s.max_abs_eu);
-  if (K > 0) s.max_abs_qu = log.q_true.middleRows(k0, K).rightCols(m).cwiseAbs().maxCoeff();
+  s.max_abs_qu = K > 0 ? log.q_true.middleRows(k0, K).rightCols(m).cwiseAbs().maxCoeff() : nan;
   return s;
 }
 
@@ -198,6 +204,7 @@ void write_csv(const RunLog& log, const std::string& path) {
   f << ",bem_ok,saturated";
   for (int i = 0; i < N; ++i) f << ",qdd" << i;
   for (int i = 0; i < N; ++i) f << ",qdd_cmd" << i;
+  for (int i = 0; i < log.n; ++i) f << ",excitation" << i;
   f << '\n';
   f.precision(9);
   for (int k = 0; k < log.steps; ++k) {
@@ -216,6 +223,8 @@ void write_csv(const RunLog& log, const std::string& path) {
     f << ',' << log.bem_ok[k] << ',' << log.saturated[k];
     row(log.qdd_true);
     row(log.qdd_cmd);
+    if (log.excitation.rows() >= log.steps) row(log.excitation);
+    else for (int i = 0; i < log.n; ++i) f << ",0";
     f << '\n';
   }
 }

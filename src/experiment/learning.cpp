@@ -8,10 +8,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <sstream>
 
 #include "peic/core/error.hpp"
 #include "peic/control/controller_stack.hpp"
+#include "peic/control/gp_residual.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
 #include "peic/gp/predict.hpp"
 
@@ -314,18 +316,31 @@ Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d) {
   return rms_cols(err);
 }
 
-RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double duration_s) {
-  const ExcitationConfig& x = cfg.excitation;
-  if (!x.present) throw FileError(cfg.run().path, "excitation: missing section (the learning pipeline needs it)");
-  RunOptions opt = run_options(cfg);
-  opt.duration_s = duration_s > 0 ? duration_s : x.duration_s;
-  opt.excitation = x.input;
-  opt.stop_on_failure = true;
-  sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo_root);
-  sim::SensorModel sensors(cfg.plant.sensors);
-  if (x.mode == "open_loop") return run_open_loop(plant, sensors, opt, cfg.run().input_limits);
+namespace {
 
-  // closed_loop: the stabilizer's controller on this experiment's plant and sensors
+/// The collection reference: excitation.reference, else the trajectory x reference_scale; with
+/// this experiment's ramp.
+control::Trajectory collection_reference(const ExperimentConfig& cfg) {
+  const ExcitationConfig& x = cfg.excitation;
+  control::Trajectory t;
+  if (!x.reference.empty()) {
+    t = control::Trajectory(x.reference);
+  } else {
+    std::vector<control::SumOfSines> ref = cfg.controller.trajectory.coordinates();
+    for (auto& c : ref) {
+      c.offset *= x.reference_scale;
+      for (auto& term : c.terms) term.amplitude *= x.reference_scale;
+    }
+    t = control::Trajectory(ref);
+  }
+  t.set_ramp(cfg.controller.trajectory.ramp());
+  return t;
+}
+
+/// The stabilizer of a closed_loop collection (excitation.stabilizer) on this experiment's robot,
+/// tracking the collection reference with this experiment's input limits.
+control::ControllerStack make_stabilizer(const ExperimentConfig& cfg, const std::string& repo_root) {
+  const ExcitationConfig& x = cfg.excitation;
   const std::string stab_path = resolve_data_path(repo_root, x.stabilizer);
   ExperimentConfig stab = load_experiment_config(stab_path);
   // The same robot: the same built-in name, or robot files of the same name (two paths may name one file).
@@ -338,69 +353,50 @@ RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double
     throw FileError(cfg.run().path, "excitation.stabilizer: the stabilizing controller must not itself need a GP model");
   if (std::abs(stab.run().rate_hz - cfg.run().rate_hz) > 1e-9)
     throw FileError(cfg.run().path, "excitation.stabilizer: rate_hz differs from this experiment's");
-  if (!x.reference.empty()) {
-    stab.controller.trajectory = control::Trajectory(x.reference);
-  } else {
-    std::vector<control::SumOfSines> ref = cfg.controller.trajectory.coordinates();
-    for (auto& c : ref) {
-      c.offset *= x.reference_scale;
-      for (auto& term : c.terms) term.amplitude *= x.reference_scale;
-    }
-    stab.controller.trajectory = control::Trajectory(ref);
-  }
-  stab.controller.trajectory.set_ramp(cfg.controller.trajectory.ramp());
+  stab.controller.trajectory = collection_reference(cfg);
   stab.controller.run.input_limits = cfg.run().input_limits;
   // no wall-clock budget for the stabilizer's BEM: the collection (and so the model) is
   // then deterministic; the iteration cap still applies
   stab.controller.bem.time_budget_s = 0.0;
-  control::ControllerStack s = control::make_controller(stab.controller, repo_root);
+  return control::make_controller(stab.controller, repo_root);
+}
+
+}  // namespace
+
+RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double duration_s) {
+  const ExcitationConfig& x = cfg.excitation;
+  if (!x.present) throw FileError(cfg.run().path, "excitation: missing section (the learning pipeline needs it)");
+  RunOptions opt = run_options(cfg);
+  opt.duration_s = duration_s > 0 ? duration_s : x.duration_s;
+  opt.excitation = x.input;
+  opt.stop_on_failure = true;
+  sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo_root);
+  sim::SensorModel sensors(cfg.plant.sensors);
+  if (x.mode == "open_loop") return run_open_loop(plant, sensors, opt, cfg.run().input_limits);
+
+  // closed_loop: the stabilizer's controller on this experiment's plant and sensors
+  control::ControllerStack s = make_stabilizer(cfg, repo_root);
   return run_closed_loop(plant, sensors, *s.controller, opt);
 }
 
-LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, const LearnOptions& lo) {
-  auto say = [&](const std::string& s) {
-    if (lo.log) lo.log(s);
-  };
+namespace {
+
+using Say = std::function<void(const std::string&)>;
+
+TargetOptions target_options(const ExperimentConfig& cfg) {
   const ExcitationConfig& x = cfg.excitation;
-  if (!x.present) throw FileError(cfg.run().path, "excitation: missing section (the learning pipeline needs it)");
-  const std::unique_ptr<DynamicsModel> nominal = nominal_model_of(cfg);
-
-  LearningReport rep;
-  auto t0 = std::chrono::steady_clock::now();
-  if (lo.recorded) {
-    rep.collection = *lo.recorded;
-    if (rep.collection.n != cfg.run().description.num_actuated ||
-        rep.collection.n + rep.collection.m != cfg.run().description.dof())
-      throw Error("learning: the recorded run does not fit robot " + cfg.run().robot);
-  } else if (!lo.plant_model.empty()) {
-    ExperimentConfig c = cfg;
-    c.plant.mjcf = lo.plant_model;  // resolve(): absolute, or relative to repo_root
-    say("collection plant: " + resolve_data_path(repo_root, c.plant.mjcf));
-    rep.collection = collect(c, repo_root, lo.duration_s);
-  } else {
-    rep.collection = collect(cfg, repo_root, lo.duration_s);
-  }
-  rep.collect_seconds = seconds_since(t0);
-  {
-    std::ostringstream os;
-    if (lo.recorded)
-      os << "recorded run: ";
-    else
-      os << "collection (" << x.mode << (x.mode == "closed_loop" ? ", stabilizer " + x.stabilizer : std::string())
-         << "): ";
-    os << rep.collection.steps << " samples (" << rep.collection.steps / cfg.run().rate_hz << " s)";
-    if (rep.collection.failed) os << ", FAILED at t = " << rep.collection.fail_time << " s: " << rep.collection.fail_reason;
-    os << ", " << rep.collect_seconds << " s wall";
-    say(os.str());
-  }
-
   TargetOptions to;
   to.rate_hz = cfg.run().rate_hz;
   to.savgol_window_s = x.savgol_window_s;
   to.savgol_order = x.savgol_order;
   to.settle_s = x.settle_s;
-  rep.half_window = savgol_half_window(x.savgol_window_s, cfg.run().rate_hz, x.savgol_order);
-  rep.data = make_training_data(rep.collection, *nominal, to);
+  return to;
+}
+
+/// Steps 4-5 on rep.data (rep.collection: the collection run the messages name): the held-out
+/// split, the fits and their validation; rep.model is the validated model. Throws FitRefused.
+void fit_and_validate(const ExperimentConfig& cfg, const LearnOptions& lo, LearningReport& rep, const Say& say) {
+  const ExcitationConfig& x = cfg.excitation;
   const Eigen::Index R = rep.data.X.rows();
   const int min_rows = std::max(50, 2 * x.num_basis);
   if (R < min_rows)
@@ -545,7 +541,7 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
     return gp::GpModel(std::move(meta), std::move(channels));
   };
 
-  t0 = std::chrono::steady_clock::now();
+  auto t0 = std::chrono::steady_clock::now();
   // Attempt a: seed + a kRefitSeedStride (another hyperparameter subset, so other
   // inducing inputs, and other random starts) and restarts + a; only channels still
   // beyond their bound are taken from it.
@@ -620,6 +616,237 @@ LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, 
     os << "\n  training " << rep.train_seconds << " s wall";
     say(os.str());
   }
+}
+
+}  // namespace
+
+namespace {
+
+/// The excitation with every term's phase shifted by a draw of `seed` (seed 0: as configured).
+std::vector<control::SumOfSines> shifted_phases(std::vector<control::SumOfSines> input, unsigned seed) {
+  if (seed == 0) return input;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 2.0 * M_PI);
+  for (auto& c : input)
+    for (auto& t : c.terms) t.phase += U(rng);
+  return input;
+}
+
+/// The targets of several collection runs as one data set: each run filtered on its own (no
+/// Savitzky-Golay window spans two runs), its times shifted past the run before.
+LearningData episodes_data(const std::vector<RunLog>& logs, const DynamicsModel& nominal, TargetOptions to,
+                           double drop_before_failure_s) {
+  to.drop_before_failure_s = drop_before_failure_s;
+  std::vector<LearningData> parts;
+  Eigen::Index rows = 0;
+  double offset = 0.0;
+  for (const RunLog& log : logs) {
+    if (log.steps < 4) continue;
+    LearningData d = make_training_data(log, nominal, to);
+    d.t.array() += offset;
+    offset += log.t[log.steps - 1] + 2.0 / to.rate_hz;
+    rows += d.X.rows();
+    parts.push_back(std::move(d));
+  }
+  if (parts.empty()) return make_training_data(logs.back(), nominal, to);
+  LearningData all;
+  all.input_names = parts[0].input_names;
+  all.output_names = parts[0].output_names;
+  all.t.resize(rows);
+  all.X.resize(rows, parts[0].X.cols());
+  all.Y.resize(rows, parts[0].Y.cols());
+  all.qdd_true.resize(rows, parts[0].qdd_true.cols());
+  Eigen::Index r = 0;
+  for (const LearningData& d : parts) {
+    const Eigen::Index k = d.X.rows();
+    all.t.segment(r, k) = d.t;
+    all.X.middleRows(r, k) = d.X;
+    all.Y.middleRows(r, k) = d.Y;
+    all.qdd_true.middleRows(r, k) = d.qdd_true;
+    r += k;
+  }
+  return all;
+}
+
+/// LearnOptions::rounds > 1 (learning.hpp, "Rounds"): episodes from rest under the stabilizer,
+/// then under the experiment's own controller with the last validated GP, each round relearned
+/// on every episode so far and validated.
+LearningReport bootstrap(const ExperimentConfig& cfg0, const std::string& repo_root, const LearnOptions& lo,
+                         const DynamicsModel& nominal, const Say& say) {
+  const ExcitationConfig& x = cfg0.excitation;
+  if (x.mode != "closed_loop")
+    throw FileError(cfg0.run().path, "excitation.mode: rounds need a closed_loop collection (its stabilizer holds the first)");
+  if (lo.max_episodes < 1) throw Error("learning: max_episodes must be >= 1");
+  if (cfg0.controller.law == control::ControlLaw::kLqr)
+    throw FileError(cfg0.run().path, "controller.law: rounds collect under the experiment's EIC/PEIC with its GP");
+  ExperimentConfig cfg = cfg0;
+  if (!lo.plant_model.empty()) {
+    cfg.plant.mjcf = lo.plant_model;
+    say("collection plant: " + resolve_data_path(repo_root, cfg.plant.mjcf));
+  }
+  sim::MujocoPlant plant = sim::make_plant(cfg.plant, repo_root);
+  sim::SensorModel sensors(cfg.plant.sensors);
+  const RobotDescription& rd = cfg.run().description;
+  const int n = rd.num_actuated, N = rd.dof(), m = N - n;
+  const double T = 1.0 / cfg.run().rate_hz, limit = cfg.run().balance_loss_limit;
+  // the back-off: the excitation's scale falls linearly from 1 at half the margin left to 0 at
+  // the limit -- of each joint's range, of the balance (|q_u|) and of the BEM error (|e_u|, against
+  // the balance limit) -- and recovers at most 1 per second
+  std::vector<double> lo_r(N, -std::numeric_limits<double>::infinity()), hi_r(N, std::numeric_limits<double>::infinity());
+  for (int i = 0; i < N; ++i) plant.joint_range(i, lo_r[i], hi_r[i]);
+  const Eigen::MatrixXd Jinv = rd.model_from_joint.size() > 0 ? rd.model_from_joint : Eigen::MatrixXd::Identity(N, N);
+  double scale_now = 1.0;
+  RunOptions base = run_options(cfg);
+  base.stop_on_failure = true;
+  base.excitation_scale = [&](const Eigen::VectorXd& th, const control::ControllerData& d) {
+    double margin = 1.0;
+    for (int i = 0; i < N; ++i)
+      if (std::isfinite(lo_r[i]) && std::isfinite(hi_r[i]) && hi_r[i] > lo_r[i])
+        margin = std::min(margin, 1.0 - std::abs(th[i] - 0.5 * (hi_r[i] + lo_r[i])) / (0.5 * (hi_r[i] - lo_r[i])));
+    const Eigen::VectorXd q = Jinv * th;
+    margin = std::min(margin, 1.0 - q.tail(m).cwiseAbs().maxCoeff() / limit);
+    if (d.e_u.size() == m) margin = std::min(margin, 1.0 - Eigen::VectorXd(d.e_u).cwiseAbs().maxCoeff() / limit);
+    const double target = std::clamp(margin / kBackoffMargin, 0.0, 1.0);
+    scale_now = std::min(target, scale_now + T);
+    return scale_now;
+  };
+  const TargetOptions to = target_options(cfg);
+  const int half_window = savgol_half_window(x.savgol_window_s, cfg.run().rate_hz, x.savgol_order);
+  std::vector<RunLog> logs;
+  LearningReport accepted;
+  bool have = false;
+  std::vector<RoundReport> rounds;
+  for (int r = 1; r <= lo.rounds; ++r) {
+    // the round's controller: the stabilizer, then the experiment's controller with the last model
+    control::ControllerStack stab;
+    std::unique_ptr<gp::GpModel> gpm;
+    std::unique_ptr<control::GpResidual> residual;
+    std::unique_ptr<control::BalanceController> own;
+    control::BalanceController* ctl = nullptr;
+    RoundReport rr;
+    rr.round = r;
+    if (r == 1) {
+      stab = make_stabilizer(cfg, repo_root);
+      ctl = stab.controller.get();
+      rr.controller = "stabilizer " + x.stabilizer;
+    } else {
+      gpm = std::make_unique<gp::GpModel>(accepted.model);
+      residual = std::make_unique<control::GpResidual>(*gpm, N, cfg.controller.gp_linear_qdd);
+      control::ControllerConfig cc = cfg.controller.controller_config();
+      cc.reference = collection_reference(cfg);
+      cc.bem.time_budget_s = 0.0;
+      const control::RobotModel rm(nominal, residual.get());
+      if (cfg.controller.law == control::ControlLaw::kEic) own = std::make_unique<control::EicController>(rm, cc);
+      else own = std::make_unique<control::PeicController>(rm, cc);
+      ctl = own.get();
+      rr.controller = std::string(to_string(cfg.controller.law)) + " with the round " + std::to_string(r - 1) + " GP";
+    }
+    double usable = 0.0, applied = 0.0;
+    long samples = 0;
+    for (int e = 0; e < lo.max_episodes && usable < x.duration_s - 1e-9; ++e) {
+      RunOptions opt = base;
+      opt.duration_s = lo.duration_s > 0 ? lo.duration_s : x.duration_s;
+      opt.excitation = shifted_phases(x.input, static_cast<unsigned>(r == 1 && e == 0 ? 0 : 1000 * r + e));
+      scale_now = 1.0;
+      RunLog log = run_closed_loop(plant, sensors, *ctl, opt);
+      const double len = log.failed ? log.fail_time : opt.duration_s;
+      usable += std::max(0.0, len - (log.failed ? kEpisodeDropBeforeFailure : 0.0) - x.settle_s);
+      for (int k = 0; k < log.steps; ++k)
+        for (int i = 0; i < n; ++i) {
+          double xv, xd, xdd;
+          opt.excitation[i].eval(log.t[k], xv, xd, xdd);
+          if (xv != 0.0) {
+            applied += log.excitation(k, i) / xv;
+            ++samples;
+          }
+        }
+      ++rr.episodes;
+      rr.seconds += len;
+      if (log.failed) ++rr.failed_episodes;
+      const bool complete = !log.failed;
+      logs.push_back(std::move(log));
+      if (complete) {
+        rr.completed = true;
+        break;
+      }
+    }
+    rr.mean_excitation_scale = samples > 0 ? applied / samples : 1.0;
+    {
+      std::ostringstream os;
+      os << "round " << r << " (" << rr.controller << "): " << rr.episodes << " episode" << (rr.episodes == 1 ? "" : "s")
+         << ", " << fmt(rr.seconds) << " s, " << rr.failed_episodes << " ended at a limit"
+         << (rr.completed ? ", the last ran its whole duration" : "") << "; excitation applied at "
+         << fmt(rr.mean_excitation_scale) << " of its amplitude on average (back-off)";
+      say(os.str());
+    }
+    LearningReport rep;
+    rep.collection = logs.back();
+    rep.half_window = half_window;
+    rep.data = episodes_data(logs, nominal, to, kEpisodeDropBeforeFailure);
+    try {
+      fit_and_validate(cfg, lo, rep, say);
+      rr.accepted = true;
+      rr.validation_error = rep.validation_report.error;
+      accepted = std::move(rep);
+      have = true;
+    } catch (const FitRefused& f) {
+      rr.validation_error = f.report().error;
+      rounds.push_back(rr);
+      if (!have) throw;
+      say("round " + std::to_string(r) + ": the refit was refused; the model of round " + std::to_string(r - 1) +
+          " stands (it passed its own validation)");
+      break;
+    }
+    rounds.push_back(rr);
+    if (rr.completed && r >= 2) break;  // the learned controller held the plant for the whole collection
+  }
+  accepted.rounds = rounds;
+  return accepted;
+}
+
+}  // namespace
+
+LearningReport learn(const ExperimentConfig& cfg, const std::string& repo_root, const LearnOptions& lo) {
+  auto say = [&](const std::string& s) {
+    if (lo.log) lo.log(s);
+  };
+  const ExcitationConfig& x = cfg.excitation;
+  if (!x.present) throw FileError(cfg.run().path, "excitation: missing section (the learning pipeline needs it)");
+  const std::unique_ptr<DynamicsModel> nominal = nominal_model_of(cfg);
+
+  if (lo.rounds > 1 && !lo.recorded) return bootstrap(cfg, repo_root, lo, *nominal, say);
+  LearningReport rep;
+  auto t0 = std::chrono::steady_clock::now();
+  if (lo.recorded) {
+    rep.collection = *lo.recorded;
+    if (rep.collection.n != cfg.run().description.num_actuated ||
+        rep.collection.n + rep.collection.m != cfg.run().description.dof())
+      throw Error("learning: the recorded run does not fit robot " + cfg.run().robot);
+  } else if (!lo.plant_model.empty()) {
+    ExperimentConfig c = cfg;
+    c.plant.mjcf = lo.plant_model;  // resolve(): absolute, or relative to repo_root
+    say("collection plant: " + resolve_data_path(repo_root, c.plant.mjcf));
+    rep.collection = collect(c, repo_root, lo.duration_s);
+  } else {
+    rep.collection = collect(cfg, repo_root, lo.duration_s);
+  }
+  rep.collect_seconds = seconds_since(t0);
+  {
+    std::ostringstream os;
+    if (lo.recorded)
+      os << "recorded run: ";
+    else
+      os << "collection (" << x.mode << (x.mode == "closed_loop" ? ", stabilizer " + x.stabilizer : std::string())
+         << "): ";
+    os << rep.collection.steps << " samples (" << rep.collection.steps / cfg.run().rate_hz << " s)";
+    if (rep.collection.failed) os << ", FAILED at t = " << rep.collection.fail_time << " s: " << rep.collection.fail_reason;
+    os << ", " << rep.collect_seconds << " s wall";
+    say(os.str());
+  }
+
+  rep.half_window = savgol_half_window(x.savgol_window_s, cfg.run().rate_hz, x.savgol_order);
+  rep.data = make_training_data(rep.collection, *nominal, target_options(cfg));
+  fit_and_validate(cfg, lo, rep, say);
   return rep;
 }
 

@@ -10,7 +10,10 @@ set(_peic_cli_tests
   Json.test_no_state_gives_strict_json_with_nulls
   Json.test_fault_proxy_ready_file_and_summary
   EndOfRun.test_controller_exits_with_the_plant
-  Learn.test_refused_fit_writes_no_model_and_an_accepted_one_does)
+  Learn.test_refused_fit_writes_no_model_and_an_accepted_one_does
+  Design.test_a_feasible_design_is_written_and_runs
+  Design.test_an_unmeetable_limit_is_named_with_its_excess_and_nothing_written
+  Design.test_a_filtered_bem_derivative_and_a_missing_file_are_refused)
 foreach(t ${_peic_cli_tests})
   add_test(NAME cli.${t}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.py

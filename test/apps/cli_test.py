@@ -134,6 +134,7 @@ def programs(tmp):
         "peic_plant": (["--config", cfg], "--duration", "1"),
         "peic_controller": (["--config", cfg], "--grace-s", "1"),
         "peic_learn": (["--config", config("furuta_eic_gp_n1.yaml")], "--seed", "2"),
+        "peic_design": ([cfg], "--variants", "2"),
         "peic_lcm_log": ([log], "--channel", "PEIC_STATE"),
         "peic_lcm_inject": (["--channel", "PEIC_STATE", "--kind", "garbage"], "--count", "1"),
         "peic_error_bound": (["--config", cfg, "--run", os.path.join(tmp, "run.csv")], "--eta", "0.9"),
@@ -194,10 +195,62 @@ class Usage(unittest.TestCase):
                 ("peic_learn", ["--config", config("furuta_eic_gp_n1.yaml"), "--max-validation-error", "0.1,0.2,0.3"],
                  "--max-validation-error: expected one value or 2"),
                 ("peic_learn", ["--config", cfg, "--fit-attempts", "0"], "--fit-attempts"),
+                ("peic_learn", ["--config", cfg, "--rounds", "0"], "--rounds"),
+                ("peic_design", [cfg, "--spread", "nan"], "--spread"),
+                ("peic_design", [cfg, "--variants", "-1"], "--variants"),
+                ("peic_design", [cfg, "--law", "pid"], "--law"),
+                ("peic_design", [cfg, "--gain-margin", "0.5"], "--gain-margin"),
+                ("peic_design", [cfg, "--disturbance-margin", "1"], "--disturbance-margin"),
                 ("peic_lcm_fault_proxy", ["--plant-url", "a", "--controller-url", "b", "--drop", "1.5"], "--drop"),
                 ("peic_closed_loop", [cfg, "--stall", "1,x,2"], "--stall expects T,HOLD,ZERO")):
             with self.subTest(program=name, args=args):
                 self.assertIn(expect, self.run_usage(name, args))
+
+
+class Design(unittest.TestCase):
+    """peic_design: a design that meets its limits is written and loads; one that cannot says which
+    limit and by how much and writes nothing; a file it cannot design for is refused."""
+
+    def design(self, *args):
+        return subprocess.run([tool("peic_design")] + list(args) + ["--repo", ARGS.repo, "--quiet"],
+                              capture_output=True, text=True, timeout=300)
+
+    def test_a_feasible_design_is_written_and_runs(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            out, rep = os.path.join(tmp, "d.yaml"), os.path.join(tmp, "d.json")
+            r = self.design(config("furuta_eic_physical.yaml"), "--out", out, "--report", rep)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("every limit met", r.stdout)
+            with open(rep) as f:
+                j = strict_json(f.read())
+            self.assertTrue(j["feasible"])
+            self.assertTrue(all(c["met"] for c in j["checks"]))
+            self.assertLess(j["margins"]["spectral_radius"], 1.0)
+            # the copy is an experiment file every program reads: in-process, 2 s
+            run = subprocess.run([tool("peic_closed_loop"), out, "--repo", ARGS.repo, "--duration", "2",
+                                  "--bem-time-budget-ms", "0"], capture_output=True, text=True, timeout=60)
+            self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
+
+    def test_an_unmeetable_limit_is_named_with_its_excess_and_nothing_written(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "d.yaml")
+            # an RMS input from encoder noise of at most 1e-6 of the limit: no gains give that
+            r = self.design(config("furuta_eic_physical.yaml"), "--out", out, "--noise-fraction", "1e-6")
+            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+            self.assertRegex(r.stdout, r"NOT MET: .*RMS \|u_1\| from encoder noise .* against the limit 1e-05 \([0-9.e+]+ % beyond\)")
+            self.assertFalse(os.path.exists(out))
+
+    def test_a_filtered_bem_derivative_and_a_missing_file_are_refused(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = os.path.join(tmp, "f.yaml")
+            with open(config("furuta_eic_physical.yaml")) as f, open(cfg, "w") as g:
+                g.write(f.read().replace("derivative: neglect", "derivative: filtered"))
+            r = self.design(cfg)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("controller.bem.derivative: filtered", r.stderr)
+            r = self.design(os.path.join(tmp, "none.yaml"))
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("none.yaml", r.stderr)
 
 
 class ErrorBound(unittest.TestCase):

@@ -24,6 +24,7 @@ set(_peic_proc_tests
   FaultProxy.test_flipped_bits_are_dropped_or_range_checked
   Runner.test_results_are_strict_json_for_any_config_name
   Runner.test_undefined_statistics_are_null
+  Runner.test_a_run_that_failed_before_its_window_has_no_statistics
   Runner.test_a_robot_file_runs_over_lcm_with_its_figure
   Runner.test_paper_file_errors_name_the_key
   Launcher.test_controller_failing_at_start_leaves_no_process
@@ -64,6 +65,14 @@ add_test(NAME apps.closed_loop_stall_physical_leg_recovers
   COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_peic_physical.yaml --duration 8
           --bem-time-budget-ms 0 --stall 4.8,3,6 --input-delay-substeps 1)
 set_tests_properties(apps.closed_loop_stall_physical_leg_recovers PROPERTIES LABELS integration)
+# ... a run that fails before its statistics window says so (no 0.0000 +- 0.0000): the
+# physical-model leg EIC leaves its joint range at ~0.4 s, the window starts at 3 s.
+add_test(NAME apps.closed_loop_no_samples_before_the_window
+  COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_eic_physical.yaml --duration 2 --stats-from 3
+          --bem-time-budget-ms 0)
+set_tests_properties(apps.closed_loop_no_samples_before_the_window PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "e_a1\\| = no samples in t >= 3 s \\(failed at t = 0\\.[0-9]+ s\\)"
+  FAIL_REGULAR_EXPRESSION "0\\.0000 \\+- 0\\.0000")
 # ... and a latency longer than the period is an error, not silently clamped.
 add_test(NAME apps.closed_loop_rejects_input_delay_beyond_the_period
   COMMAND peic_closed_loop ${PROJECT_SOURCE_DIR}/configs/leg_peic_physical.yaml --duration 1 --input-delay-substeps 9)

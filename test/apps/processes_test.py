@@ -506,7 +506,7 @@ class Runner(unittest.TestCase):
             cfg = os.path.join(tmp, 'q"uote\\back.yaml')
             with open(config("furuta_eic_physical.yaml")) as f, open(cfg, "w") as g:
                 g.write(f.read())
-            out = self.run_experiment(tmp, cfg, "--duration", "0.5")
+            out = self.run_experiment(tmp, cfg, "--duration", "0.5", "--settle", "0")  # statistics over the whole 0.5 s
             self.assertEqual(set(out), {"results.json", 'q"uote\\back.controller.json', 'q"uote\\back.plant.json',
                                         'q"uote\\back.bound.json'})
             run = out["results.json"]["runs"][0]
@@ -547,6 +547,20 @@ class Runner(unittest.TestCase):
                 self.assertIn(key, r.stderr)
                 self.assertIn(path, r.stderr)
                 self.assertFalse(os.path.exists(os.path.join(tmp, "out", "furuta", "results.json")))
+
+    def test_a_run_that_failed_before_its_window_has_no_statistics(self):
+        # the physical-model leg EIC leaves its joint range at ~0.4 s, before its 1 s ramp ends:
+        # no sample in t >= 1 s, so every statistic is null (never the statistics of another window)
+        with tempfile.TemporaryDirectory() as tmp:
+            out = self.run_experiment(tmp, config("leg_eic_physical.yaml"), "--duration", "3", "--name", "fell")
+            run = out["results.json"]["runs"][0]
+            self.assertTrue(run["diverged"])
+            self.assertLess(run["diverge_time_s"], run["settle_s"])
+            self.assertEqual(run["window_samples"], 0)
+            self.assertGreater(run["samples"], 0)
+            for key in ("e_abs_mean", "e_abs_std", "e_abs_max"):
+                self.assertEqual(run[key], [None, None, None], key)
+            self.assertNotIn("error_bound", run)
 
     def test_undefined_statistics_are_null(self):
         with tempfile.TemporaryDirectory() as tmp:

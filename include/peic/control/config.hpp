@@ -39,6 +39,7 @@ struct ControllerSetup {
   double bem_derivative_cutoff_hz = 5.0;
   double bem_filter_hz = 0.0;  ///< low-pass on the BEM estimate eq. (21) tracks; 0: off
   std::vector<int> balance_coords;  ///< PEIC q_au (indices within q_a)
+  Eigen::VectorXd lqr_q, lqr_r;     ///< law lqr: diagonal weights (controller.hpp, ControllerConfig)
 
   /// The controller's settings.
   ControllerConfig controller_config() const;

@@ -74,7 +74,13 @@
 
 namespace peic::control {
 
-enum class ControlLaw { kEic, kPeic };
+/// kLqr: the textbook baseline on the same terms (same model, sensors, rate and limits):
+/// u = u_ff - K (x - x_ref), K the discrete LQR gain (linearization.hpp, dlqr) of the model
+/// linearized at its equilibrium q_eq (q_a = the reference's offsets, q_u at rest balanced),
+/// sampled with a ZOH at the rate; x_ref = (q_a^d, qhat_u^e, qd_a^d, qdot_u^e) with the BEM of
+/// eq. (20) along the reference (as BemDerivative::kReference), and the feedforward
+/// u_ff = [Dbar qdd_ref + H^gp]_a at (q_ref, qd_ref, qdd_ref = (qdd_a^d, qddot_u^e)).
+enum class ControlLaw { kEic, kPeic, kLqr };
 /// The BEM derivatives qdot_u^e, qddot_u^e of eq. (21): neglected; qdot_u^e from a
 /// filtered difference of the estimate; both from the BEM along the reference
 /// (eq. (20) at q_a = q_a^d, qd_a = qd_a^d, v^ext = qdd_a^d: state-independent
@@ -106,7 +112,13 @@ struct ControllerConfig {
   /// kFixedPoint only: how often H^gp is evaluated per step. Pass 1 uses the previous
   /// qdd* in x = (q, qd, qdd); each further pass re-evaluates at this step's qdd*.
   int gp_passes = 2;
+  /// kLqr: the diagonals of the state weight Q (2N entries: q, then qd) and the input weight R
+  /// (n entries) of the discrete LQR (control/design.hpp chooses them).
+  Eigen::VectorXd lqr_q, lqr_r;
 };
+
+/// The LQR gain's storage: n x 2N, no heap in the loop.
+using LqrGain = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, 2 * kMaxDof>;
 
 /// The immutable part of a controller: the robot model (physical, or S^gp of
 /// eq. (16)), the law, its settings and the constants derived from them. One
@@ -121,6 +133,8 @@ struct ControllerModel {
   std::vector<bool> is_au;               ///< PEIC: the q_au of eq. (23) within q_a (n entries); EIC: empty
   double bem_filter_a = 0.0;             ///< first-order filter poles exp(-2 pi f / rate)
   double bem_derivative_a = 0.0;
+  LqrGain lqr_gain;                      ///< kLqr: K of u = u_ff - K (x - x_ref)
+  VecNd lqr_q_eq;                        ///< kLqr: the equilibrium the model was linearized at
   int n() const { return robot.n(); }
   int m() const { return robot.m(); }
 };
@@ -210,6 +224,13 @@ class EicController final : public BalanceController {
  public:
   EicController(const RobotModel& robot, ControllerConfig config)
       : BalanceController(robot, std::move(config), ControlLaw::kEic) {}
+};
+
+/// The LQR baseline (ControlLaw::kLqr).
+class LqrController final : public BalanceController {
+ public:
+  LqrController(const RobotModel& robot, ControllerConfig config)
+      : BalanceController(robot, std::move(config), ControlLaw::kLqr) {}
 };
 
 /// PEIC, eqs. (23)-(25): q_a = [q_aa; q_au]; q_aa follows v_a^ext, q_au

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -39,6 +40,10 @@ struct RunOptions {
   Eigen::VectorXd q0;                       ///< initial angles, model coordinates (empty: zeros)
   Eigen::MatrixXd joint_from_model;         ///< J of theta = J q (empty: identity), from peic::RobotDescription
   std::vector<control::SumOfSines> excitation;  ///< optional input added to the controller's u (learning)
+  /// Optional: the excitation's scale in [0, 1] at each step from the joint angles (theta, the
+  /// plant's true ones: a user's eyes on the robot) and the controller's data (learning's
+  /// back-off near a limit); the excitation applied is logged (RunLog::excitation).
+  std::function<double(const Eigen::VectorXd& theta, const control::ControllerData& data)> excitation_scale;
   bool stop_on_failure = true;
   std::vector<ControllerOutage> outages;    ///< optional host stalls (robustness tests)
   /// Physics substeps of each period that still run on the previous input: the
@@ -62,6 +67,7 @@ struct RunLog {
   Eigen::MatrixXd u;                          ///< applied input
   Eigen::MatrixXd var;                        ///< GP variances (all channels)
   Eigen::MatrixXd qdd_cmd;                    ///< the controller's qdd* (0 while it was silent)
+  Eigen::MatrixXd excitation;                 ///< the excitation added to u (after its back-off, before the clamp)
   Eigen::VectorXi bem_ok, saturated;
   int steps = 0;          ///< rows filled
   bool failed = false;    ///< lost balance or left the joint range
@@ -109,11 +115,14 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
 
 /// Mean and standard deviation of |e| per coordinate from t_from on:
 /// e_a = q_a - q_a^d (true angles), e_u = q_u - qhat_u^e (true angle vs the
-/// controller's BEM), as in the paper's Table I.
+/// controller's BEM), as in the paper's Table I. A window without samples (a run that
+/// failed before t_from) has samples = 0 and every statistic NaN: undefined, never 0.
 struct ErrorStats {
   Eigen::VectorXd mean_abs_ea, std_abs_ea, max_abs_ea;
   Eigen::VectorXd mean_abs_eu, std_abs_eu, max_abs_eu;
   double max_abs_qu = 0.0;
+  int samples = 0;  ///< rows in the window
+  bool empty() const { return samples == 0; }
 };
 ErrorStats error_stats(const RunLog& log, double t_from = 0.0);
 

@@ -145,6 +145,37 @@ struct LearnOptions {
   /// MuJoCo collection: the same targets, split, fit and validation on its samples.
   std::optional<RunLog> recorded;
   std::function<void(const std::string&)> log;  ///< progress (optional)
+  /// Rounds (> 1: bootstrap, below): round 1 collects under the stabilizer, round r > 1 under the
+  /// experiment's own controller with round r - 1's validated GP; each round relearns on every
+  /// episode so far and is validated. 1: the single collection above.
+  int rounds = 1;
+  /// Per round: episodes from rest, each ending at a joint or balance limit (on hardware a user
+  /// catches the robot and starts again), until the usable data reach excitation.duration_s.
+  int max_episodes = 40;
+};
+
+// Rounds (LearnOptions::rounds > 1). Where the model-based stabilizer cannot hold the plant
+// under the excitation, collect with what holds: many short episodes from rest (each with the
+// excitation's phases drawn anew, so the episodes differ), the excitation backing off near a limit
+// (kBackoffMargin: its scale falls linearly from 1 at half the margin left -- of a joint's range,
+// of |q_u| and of the BEM error |e_u| against the balance limit -- to 0 at the limit; recorded in
+// RunLog::excitation), every episode's last kEpisodeDropBeforeFailure s before a failure dropped.
+// Then collect again under the learned controller (what a user on hardware does next) and relearn.
+// A round whose refit is refused ends the rounds with the last accepted model; a round under the
+// learned controller that runs its whole duration ends them too.
+inline constexpr double kBackoffMargin = 0.5;
+inline constexpr double kEpisodeDropBeforeFailure = 0.2;
+
+/// One round of LearnOptions::rounds.
+struct RoundReport {
+  int round = 0;
+  std::string controller;          ///< what collected: the stabilizer, or the law with round r - 1's GP
+  int episodes = 0, failed_episodes = 0;
+  double seconds = 0.0;            ///< collected (plant time)
+  bool completed = false;          ///< the round's last episode ran its whole duration
+  double mean_excitation_scale = 1.0;  ///< the back-off's mean scale over the round's samples
+  Eigen::VectorXd validation_error;    ///< of the round's refit (relative, per channel)
+  bool accepted = false;
 };
 
 /// Seed step between fit attempts (a prime, apart from gp::fit's channel stride 7919).
@@ -192,6 +223,7 @@ struct LearningReport {
   Eigen::VectorXd fit_rms_error;  ///< RMS(mu(x) - H^e) per channel over the training rows (not held out)
   Eigen::VectorXd target_rms;     ///< RMS(H^e) per channel over all usable rows
   double collect_seconds = 0.0, train_seconds = 0.0;  ///< wall time
+  std::vector<RoundReport> rounds;  ///< LearnOptions::rounds > 1
 };
 
 /// Step 1 only: the collection run of an experiment config with an excitation section.
