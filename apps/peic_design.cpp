@@ -335,7 +335,7 @@ int main(int argc, char** argv) {
         const std::filesystem::path dir = std::filesystem::absolute(out).parent_path();
         root["robot"] = std::filesystem::relative(rd.source, dir).string();
       }
-      root["name"] = cfg.run().name + (lqr ? "_lqr" : "_designed");
+      root["name"] = std::filesystem::path(out).stem().string();  // the copy's own name
       std::ostringstream text;
       text << "# " << std::filesystem::path(out).filename().string() << ": " << config << " with "
            << (lqr ? "LQR weights" : "gains") << " designed by peic_design (include/peic/control/design.hpp):\n#  ";

@@ -51,13 +51,18 @@ def stat_cell(run, k):
 
 
 def table_i_markdown(runs):
-    """Table I as the paper lays it out, measured beside the paper's numbers."""
+    """Table I as the paper lays it out, measured beside the paper's numbers; with an LQR run
+    (law: lqr, its weights from peic_design) a column beside the model-based EIC (no paper value)."""
     order = [("eic-gp", "n1"), ("eic-gp", "n2"), ("eic-model", "physical")]
     by = {(r["controller"], r["nominal"]): r for r in runs}
-    head = "| | " + " | ".join(["$S^{n1}$", "$S^{n2}$", "Model-based"]) + " |"
+    names = ["$S^{n1}$", "$S^{n2}$", "Model-based"]
+    if ("lqr-model", "physical") in by:
+        order.append(("lqr-model", "physical"))
+        names.append("LQR (physical model, designed weights)")
+    head = "| | " + " | ".join(names) + " |"
     lines = ["Table I — tracking errors of the rotary inverted pendulum, mean ± one standard deviation (rad), "
              "t after the reference ramp; measured in simulation (this run) and on hardware (paper).", "", head,
-             "|---|---|---|---|"]
+             "|---" * (len(order) + 1) + "|"]
     for k, name in ((0, "\\|e1\\|"), (1, "\\|e2\\|")):
         meas, paper = [], []
         for key in order:
@@ -69,8 +74,8 @@ def table_i_markdown(runs):
                 if r["diverged"]:
                     cell += f" (diverged at {r['diverge_time_s']:.1f} s)"
                 meas.append(cell)
-            p = PAPER_TABLE_I[key][k]
-            paper.append(f"{p[0]:.3f} ± {p[1]:.3f}")
+            p = PAPER_TABLE_I.get(key)
+            paper.append(f"{p[k][0]:.3f} ± {p[k][1]:.3f}" if p else "—")
         lines.append(f"| {name} measured | " + " | ".join(meas) + " |")
         lines.append(f"| {name} paper | " + " | ".join(paper) + " |")
     return "\n".join(lines) + "\n"
@@ -83,6 +88,8 @@ def figure_3(out_dir, runs, path):
     first = True
     for r in runs:
         key = (r["controller"], r["nominal"])
+        if key not in PAPER_TABLE_I:  # Fig. 3 draws the paper's controllers (the LQR baseline is in Table I)
+            continue
         c = read_columns(os.path.join(out_dir, r["csv"]))
         t, col, lab = c["t"], COLORS.get(key), LABELS.get(key, f"{key[0]}/{key[1]}")
         if first:

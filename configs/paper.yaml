@@ -13,6 +13,8 @@ furuta:                      # Table I and Fig. 3: the rotary inverted pendulum
     - {label: eic_gp_n1, config: configs/furuta_eic_gp_n1.yaml, gp: n1}
     - {label: eic_gp_n2, config: configs/furuta_eic_gp_n2.yaml, gp: n2}
     - {label: eic_model, config: configs/furuta_eic_physical.yaml}
+    # the textbook baseline on the same terms: discrete LQR, weights from peic_design --law lqr
+    - {label: lqr_model, config: configs/furuta_lqr_physical.yaml}
   outputs: [table_i, figure_3]
 leg:                         # Fig. 4: the three-link leg
   gp_models:

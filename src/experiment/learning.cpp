@@ -716,6 +716,8 @@ LearningReport bootstrap(const ExperimentConfig& cfg0, const std::string& repo_r
   LearningReport accepted;
   bool have = false;
   std::vector<RoundReport> rounds;
+  // the round r + 1 collection under round r's model is that model's closed-loop check: a model
+  // is returned only once a collection under it ran its whole duration
   for (int r = 1; r <= lo.rounds; ++r) {
     // the round's controller: the stabilizer, then the experiment's controller with the last model
     control::ControllerStack stab;
@@ -779,6 +781,17 @@ LearningReport bootstrap(const ExperimentConfig& cfg0, const std::string& repo_r
          << fmt(rr.mean_excitation_scale) << " of its amplitude on average (back-off)";
       say(os.str());
     }
+    if (r >= 2 && rr.completed) {  // round r - 1's model held the plant for the whole collection
+      rounds.push_back(rr);
+      say("round " + std::to_string(r) + ": the round " + std::to_string(r - 1) +
+          " model held the plant for the whole collection (its closed-loop check); it is the model");
+      accepted.rounds = rounds;
+      return accepted;
+    }
+    if (r == lo.rounds) {  // no round left to check a refit in
+      rounds.push_back(rr);
+      break;
+    }
     LearningReport rep;
     rep.collection = logs.back();
     rep.half_window = half_window;
@@ -793,15 +806,22 @@ LearningReport bootstrap(const ExperimentConfig& cfg0, const std::string& repo_r
       rr.validation_error = f.report().error;
       rounds.push_back(rr);
       if (!have) throw;
-      say("round " + std::to_string(r) + ": the refit was refused; the model of round " + std::to_string(r - 1) +
-          " stands (it passed its own validation)");
-      break;
+      say("round " + std::to_string(r) + ": the refit was refused; round " + std::to_string(r - 1) +
+          "'s model is checked again in the next round");
+      continue;
     }
     rounds.push_back(rr);
-    if (rr.completed && r >= 2) break;  // the learned controller held the plant for the whole collection
   }
-  accepted.rounds = rounds;
-  return accepted;
+  // no model passed its closed-loop check
+  ValidationReport vr = have ? accepted.validation_report : ValidationReport{};
+  vr.accepted = false;
+  std::ostringstream os;
+  os << "after " << lo.rounds << " rounds no learned model held the plant for a whole collection under the"
+     << " experiment's own controller (its closed-loop check; the last fell at t = " << fmt(logs.back().fail_time)
+     << " s: " << logs.back().fail_reason << "). The GP model is refused: the data may fit, but these gains do not"
+     << " hold the learned plant. What to try: more rounds (--rounds), other gains (peic_design), a gentler"
+     << " collection reference (excitation.reference_scale).";
+  throw FitRefused(os.str(), vr);
 }
 
 }  // namespace

@@ -161,8 +161,11 @@ struct LearnOptions {
 // of |q_u| and of the BEM error |e_u| against the balance limit -- to 0 at the limit; recorded in
 // RunLog::excitation), every episode's last kEpisodeDropBeforeFailure s before a failure dropped.
 // Then collect again under the learned controller (what a user on hardware does next) and relearn.
-// A round whose refit is refused ends the rounds with the last accepted model; a round under the
-// learned controller that runs its whole duration ends them too.
+// Every round's refit is validated on held-out data, and in closed loop: the next round's
+// collection runs under it, and a model is returned only once a collection under it ran its whole
+// duration (then the rounds end). A refit that fails its held-out validation keeps the model
+// before it for the next round's check; no model passing its closed-loop check within `rounds`
+// rounds refuses (FitRefused).
 inline constexpr double kBackoffMargin = 0.5;
 inline constexpr double kEpisodeDropBeforeFailure = 0.2;
 
