@@ -104,3 +104,12 @@ foreach(t cartpole_physical_eic_tracks_and_balances_20s pendubot_physical_eic_tr
     set_tests_properties(robots.${t} PROPERTIES LABELS "stability;integration" TIMEOUT 900)
   endif()
 endforeach()
+
+# The envelope check (python/peic/envelope.py) on local threads and on a Dask LocalCluster
+# (python3-distributed): 2 cart-pole variants, 2.5 s each, about 10 s. Labels: envelope, integration.
+foreach(t test_local_threads_and_a_dask_cluster_give_the_same_envelope test_bad_input_is_refused)
+  add_test(NAME envelope.${t}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/envelope_test.py
+            --bin ${PROJECT_BINARY_DIR}/apps --repo ${PROJECT_SOURCE_DIR} Envelope.${t})
+  set_tests_properties(envelope.${t} PROPERTIES LABELS "envelope;integration" TIMEOUT 120)
+endforeach()
