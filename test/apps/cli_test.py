@@ -196,6 +196,7 @@ class Usage(unittest.TestCase):
                  "--max-validation-error: expected one value or 2"),
                 ("peic_learn", ["--config", cfg, "--fit-attempts", "0"], "--fit-attempts"),
                 ("peic_learn", ["--config", cfg, "--rounds", "0"], "--rounds"),
+                ("peic_learn", ["--config", cfg, "--episodes", "0"], "--episodes"),
                 ("peic_design", [cfg, "--spread", "nan"], "--spread"),
                 ("peic_design", [cfg, "--variants", "-1"], "--variants"),
                 ("peic_design", [cfg, "--law", "pid"], "--law"),
