@@ -227,6 +227,7 @@ py::dict run_log_dict(const experiment::RunLog& log) {
   d["u"] = rows(log.u);
   d["var"] = rows(log.var);
   d["qdd_cmd"] = rows(log.qdd_cmd);
+  d["excitation"] = rows(log.excitation);  // the excitation applied (after a back-off), 0 without one
   d["bem_ok"] = Eigen::VectorXi(log.bem_ok.head(K));
   d["saturated"] = Eigen::VectorXi(log.saturated.head(K));
   d["n"] = log.n;
