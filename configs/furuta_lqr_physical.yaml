@@ -1,7 +1,7 @@
 # furuta_lqr_physical.yaml: configs/furuta_eic_physical.yaml with LQR weights designed by peic_design (include/peic/control/design.hpp):
-#   configs/furuta_eic_physical.yaml --law lqr --out configs/furuta_lqr_physical.yaml --report /tmp/i26/furuta_lqr.json
+#   configs/furuta_eic_physical.yaml --law lqr --out configs/furuta_lqr_physical.yaml --quiet
 # spectral radius 0.992236, gain margins x0.212291 .. x4.26668, delay margin 16.4043 ms
-name: furuta_eic_physical_lqr
+name: furuta_lqr_physical
 robot: furuta
 controller:
   law: lqr

@@ -67,8 +67,31 @@ TEST(Config, UnknownKeyMissingFieldWrongType) {
   expect_error(variant("rate_hz: 400", ""), "rate_hz");
   expect_error(variant("rate_hz: 400", "rate_hz: fast"), "rate_hz");
   expect_error(variant("kd2: {k0: 100", "kd2: {kx: 1, k0: 100"), "controller.gains.kd2.kx");
-  expect_error(variant("law: eic", "law: lqr"), "controller.law");
+  expect_error(variant("law: eic", "law: pid"), "controller.law");
   expect_error("/nonexistent/x.yaml", "cannot open");
+}
+
+// law: lqr takes its weights (controller.lqr), not EIC gains; the shipped LQR file loads.
+TEST(Config, LqrWeights) {
+  expect_error(variant("law: eic", "law: lqr"), "controller.gains: law lqr takes controller.lqr");
+  const ExperimentConfig c = load_experiment_config(kDir + "furuta_lqr_physical.yaml");
+  EXPECT_EQ(c.controller.law, control::ControlLaw::kLqr);
+  EXPECT_EQ(c.controller.lqr_q.size(), 4);
+  EXPECT_EQ(c.controller.lqr_r.size(), 1);
+  std::ifstream in(kDir + "furuta_lqr_physical.yaml");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string s = text;
+    const auto p = s.find(from);
+    EXPECT_NE(p, std::string::npos) << from;
+    s.replace(p, from.size(), to);
+    const std::string path = std::string(PEIC_BINARY_DIR) + "/config_test_lqr_" + std::to_string(::getpid()) + ".yaml";
+    std::ofstream(path) << s;
+    return path;
+  };
+  expect_error(with("q: [", "q: [1, "), "controller.lqr.q");
+  expect_error(with("r: [", "r: [-1, "), "controller.lqr.r");
+  expect_error(with("lqr:", "lqz:"), "controller.lqz");
 }
 
 TEST(Config, GpQddBeyondData) {
