@@ -41,16 +41,16 @@ const char* kFooter =
 
 using peic::cli::Json;
 
-double round_sig(double v, int digits = 4) {
+double round_sig(double v, int digits = 10) {
   if (v == 0 || !std::isfinite(v)) return v;
   const double p = std::pow(10.0, digits - 1 - static_cast<int>(std::floor(std::log10(std::abs(v)))));
   return std::round(v * p) / p;
 }
 
-/// A number as the file shows it: 6 significant digits (a YAML node keeps a scalar as text).
+/// A number as the file shows it: 10 significant digits, as round_sig (a YAML node keeps a scalar as text).
 std::string num(double v) {
   char b[32];
-  std::snprintf(b, sizeof b, "%.6g", v);
+  std::snprintf(b, sizeof b, "%.10g", v);
   return b;
 }
 
@@ -216,7 +216,8 @@ int main(int argc, char** argv) {
       d.margins = control::measure_margins(p, setup);
     } else {
       d = control::design_gains(p, say);
-      // the file gets 4 significant digits: evaluate what is written
+      // the file gets 10 significant digits (a design at a limit's edge may not survive fewer: the
+      // encoders' counts make the predicted peak input jump): evaluate what is written
       control::ControllerSetup w = setup;
       for (auto* v : {&d.gains.kp1, &d.gains.kd1, &d.gains.kp2, &d.gains.kd2})
         for (auto& g : *v) g = {round_sig(g.k0), round_sig(g.k1), round_sig(g.min), round_sig(g.max)};
