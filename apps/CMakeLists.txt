@@ -25,7 +25,7 @@ endif()
 add_library(peic_cli STATIC common/cli.cpp common/summary_json.cpp)
 set_target_properties(peic_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)  # also in the Python module
 target_include_directories(peic_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json Eigen3::Eigen)  # gains_json: control/gains.hpp
+target_link_libraries(peic_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(peic_cli PRIVATE
   PEIC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}"
   PEIC_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/peic")

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/gains_json.hpp"
 #include "common/summary_json.hpp"
 #include "peic/control/analysis.hpp"
 #include "peic/control/config.hpp"

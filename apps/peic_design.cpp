@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/cli.hpp"
+#include "common/gains_json.hpp"
 #include "common/summary_json.hpp"
 #include "peic/control/controller_stack.hpp"
 #include "peic/control/design.hpp"

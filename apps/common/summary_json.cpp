@@ -47,16 +47,4 @@ void write_ready_file(const std::string& path, const std::string& program) {
   write_file(path, Json{{"program", program}, {"pid", static_cast<long>(::getpid())}}.dump(-1, ' ', false, Json::error_handler_t::replace) + "\n");
 }
 
-Json gains_json(const control::GainSchedule& g) {
-  Json j;
-  const std::pair<const char*, const std::vector<control::ScheduledGain>*> all[] = {
-      {"kp1", &g.kp1}, {"kd1", &g.kd1}, {"kp2", &g.kp2}, {"kd2", &g.kd2}};
-  for (const auto& [name, list] : all) {
-    Json a = Json::array();
-    for (const auto& k : *list) a.push_back({{"k0", k.k0}, {"k1", k.k1}, {"min", k.min}, {"max", k.max}});
-    j[name] = a;
-  }
-  return j;
-}
-
 }  // namespace peic::cli

@@ -7,7 +7,6 @@
 
 #include <string>
 
-#include "peic/control/gains.hpp"
 #include "peic/rt/histogram.hpp"
 
 namespace peic::cli {
@@ -24,9 +23,6 @@ Json json_vector(const Vec& v) {
   for (const auto& x : v) j.push_back(x);
   return j;
 }
-
-/// {"kp1": [{"k0", "k1", "min", "max"}, ...], "kd1", "kp2", "kd2"}: a controller's gain schedules.
-Json gains_json(const control::GainSchedule& g);
 
 /// Writes j (indent 2) to path.tmp and renames it to path; throws peic::FileError.
 void write_json_file(const std::string& path, const Json& j);
