@@ -20,16 +20,18 @@ own summary; with --video also LABEL.mp4, the run's true states rendered by
 peic_replay.
 
 results.json: {"robot", "runs": [{"label", "controller", "nominal", "mode", "rate_hz",
-"duration_s", "diverged", "settle_s", "e_abs_mean", "e_abs_std", "e_abs_max",
-"deadline_misses", "step_us", "wake_latency_us", "safe_stops", "error_bound", ...}]}, with
+"duration_s", "diverged", "settle_s", "samples", "window_samples", "e_abs_mean", "e_abs_std",
+"e_abs_max", "deadline_misses", "step_us", "wake_latency_us", "safe_stops", "error_bound", ...}]}, with
 one e_* entry per generalized coordinate (actuated: error to the reference;
 unactuated: error to the estimated BEM), over t >= settle_s (default: the end
 of the reference ramp, reference_ramp_s; the runs of one table share it) and,
 for a run that diverged, until it diverged (peic.error_stats: the C++
-statistics peic_closed_loop prints). "error_bound" (a run that did not
-diverge): peic_error_bound's ultimate bound of the external error, eq. (26),
-fitted on the first half of the statistics window and checked on the second
-(LABEL.bound.json, LABEL.bound.csv).
+statistics peic_closed_loop prints); a run that failed before that window has
+window_samples 0 and null statistics, never those of another window.
+"error_bound" (an EIC/PEIC run that did not diverge): peic_error_bound's
+ultimate bound of the external error, eq. (26), fitted on the first half of
+the statistics window and checked on the second (LABEL.bound.json,
+LABEL.bound.csv).
 """
 
 import argparse
@@ -128,13 +130,14 @@ def merge_and_score(ctl_csv, truth_csv, ctl, plant, settle_s, out_csv):
         for r in rows:
             w.writerow([f"{r[0]:.6f}", r[1]] + [repr(x) for part in r[2:11] for x in part] + [r[11]])
     os.replace(out_csv + ".tmp", out_csv)
+    # the window is t >= settle_s, before a divergence; a run that diverged before it has no
+    # samples there and undefined statistics (null in results.json), never those of another window
     t_end = plant["diverge_time_s"] if plant["diverged"] else float("inf")
-    t_from = settle_s if any(settle_s <= r[0] < t_end for r in rows) else 0.0  # diverged before settling
     times = np.array([r[0] for r in rows], dtype=float)
     errors = np.array([r[8] for r in rows], dtype=float).reshape(len(rows), N)
-    stats = error_stats(times, errors, t_from=t_from, t_end=t_end)  # Table I's statistics, the C++ ones
+    stats = error_stats(times, errors, t_from=settle_s, t_end=t_end)  # Table I's statistics, the C++ ones
     e_mean, e_std, e_max = (stats[k].tolist() for k in ("mean", "std", "max"))
-    return e_mean, e_std, e_max, len(rows), t_from
+    return e_mean, e_std, e_max, len(rows), stats["samples"]
 
 
 def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, gp_model=None, settle_s=None,
@@ -192,9 +195,11 @@ def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, g
     if settle_s is None:  # statistics from the end of the reference ramp
         settle_s = float(cj.get("reference_ramp_s", 0.0))
     ts_csv = os.path.join(out_dir, f"{label}.csv")
-    e_mean, e_std, e_max, rows, stats_from = merge_and_score(files["controller.csv"], files["truth.csv"], cj, pj, settle_s, ts_csv)
+    e_mean, e_std, e_max, rows, window_rows = merge_and_score(files["controller.csv"], files["truth.csv"], cj, pj,
+                                                              settle_s, ts_csv)
     controller, nominal = run_name(cj)
-    diverged = bool(pj["diverged"]) or any(not math.isfinite(x) for x in e_mean)
+    # a statistic that is not finite over a window with samples in it: the run blew up unnoticed
+    diverged = bool(pj["diverged"]) or (window_rows > 0 and any(not math.isfinite(x) for x in e_mean))
     entry = {
         "label": label,
         "controller": controller,
@@ -206,7 +211,7 @@ def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, g
         "diverged": diverged,
         "diverge_time_s": pj["diverge_time_s"] if pj["diverged"] else None,
         "diverge_reason": pj["diverge_reason"] or None,
-        "settle_s": stats_from,
+        "settle_s": settle_s,
         "reference_ramp_s": cj.get("reference_ramp_s"),
         "e_abs_mean": e_mean,
         "e_abs_std": e_std,
@@ -226,6 +231,7 @@ def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, g
         "gains": cj.get("gains"),
         "dropped": {"states": cj["states"], "commands": pj["commands"]},
         "samples": rows,
+        "window_samples": window_rows,
         "robot_name": cj.get("robot_name", cj["robot"]),
         "joints": cj.get("joints"),
         "coordinate_units": cj.get("coordinate_units"),
@@ -233,11 +239,17 @@ def run_one(config, out_dir, mode="lockstep", duration=None, plant_model=None, g
         "csv": os.path.basename(ts_csv),
         "lcm_log": os.path.basename(files["lcmlog"]) if log_lcm else None,
     }
-    if not diverged:  # the ultimate bound of the external error, eq. (26), fitted on one half, checked on the other
-        entry["error_bound"] = error_bound(config, ts_csv, gp_model, stats_from)
+    # the ultimate bound of the external error, eq. (26), fitted on one half, checked on the other
+    # (an EIC/PEIC run's: the LQR baseline has no such bound)
+    if not diverged and window_rows > 0 and cj.get("law") != "lqr":
+        entry["error_bound"] = error_bound(config, ts_csv, gp_model, settle_s)
     units = cj.get("coordinate_units") or []
-    es = ", ".join(f"|e{k + 1}| {fmt(m, '.4f')} ± {fmt(s, '.4f')} {units[k] if k < len(units) else 'rad'}"
-                   for k, (m, s) in enumerate(zip(e_mean, e_std)))
+    if window_rows == 0:
+        es = "no samples in t >= %g s%s" % (settle_s, " (failed at t = %.2f s)" % pj["diverge_time_s"]
+                                             if pj["diverged"] else "")
+    else:
+        es = ", ".join(f"|e{k + 1}| {fmt(m, '.4f')} ± {fmt(s, '.4f')} {units[k] if k < len(units) else 'rad'}"
+                       for k, (m, s) in enumerate(zip(e_mean, e_std)))
     log(f"  {label}: {controller}/{nominal} {mode}: {'DIVERGED at %.2f s (%s)' % (pj['diverge_time_s'], pj['diverge_reason']) if pj['diverged'] else 'bounded'}; "
         f"{es}; {cj['deadline_misses']} deadline misses; step p50 {fmt(cj['step_us']['p50'], '.0f')} us")
     return cj["robot"], entry

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "peic/core/error.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
@@ -39,6 +40,7 @@ RunLog make_run_log(int n, int m, int K) {
     M->setZero(K, N);
   log.qa_ref.setZero(K, n);
   log.u.setZero(K, n);
+  log.excitation.setZero(K, n);
   log.qe.setZero(K, m);
   log.bem_ok.setZero(K);
   log.saturated.setZero(K);
@@ -114,10 +116,12 @@ RunLog run_closed_loop(sim::MujocoPlant& plant, sim::SensorModel& sensors, contr
       u.setZero();  // the plant's watchdog
     }  // else: the plant holds the last input
     if (outage == 0 && !opt.excitation.empty()) {
+      const double scale = opt.excitation_scale ? opt.excitation_scale(th_true, controller.data()) : 1.0;
       for (int i = 0; i < n; ++i) {
         double x, xd, xdd;
         opt.excitation[i].eval(t, x, xd, xdd);
-        u[i] = std::clamp(u[i] + x, -u_max[i], u_max[i]);
+        log.excitation(k, i) = scale * x;
+        u[i] = std::clamp(u[i] + scale * x, -u_max[i], u_max[i]);
       }
     }
     // log the sample the controller saw and the input it produced
@@ -201,7 +205,9 @@ ErrorStats error_stats(const RunLog& log, double t_from) {
   s.mean_abs_eu = u.mean;
   s.std_abs_eu = u.std;
   s.max_abs_eu = u.max;
-  s.max_abs_qu = abs_error_stats(t, log.q_true.topRows(K).rightCols(m), t_from).max.maxCoeff();
+  s.samples = a.samples;
+  s.max_abs_qu = s.empty() ? std::numeric_limits<double>::quiet_NaN()
+                           : abs_error_stats(t, log.q_true.topRows(K).rightCols(m), t_from).max.maxCoeff();
   return s;
 }
 
@@ -221,6 +227,7 @@ void write_csv(const RunLog& log, const std::string& path) {
   f << ",bem_ok,saturated";
   for (int i = 0; i < N; ++i) f << ",qdd" << i;
   for (int i = 0; i < N; ++i) f << ",qdd_cmd" << i;
+  for (int i = 0; i < log.n; ++i) f << ",excitation" << i;
   f << '\n';
   f.precision(9);
   for (int k = 0; k < log.steps; ++k) {
@@ -239,6 +246,8 @@ void write_csv(const RunLog& log, const std::string& path) {
     f << ',' << log.bem_ok[k] << ',' << log.saturated[k];
     row(log.qdd_true);
     row(log.qdd_cmd);
+    if (log.excitation.rows() >= log.steps) row(log.excitation);
+    else for (int i = 0; i < log.n; ++i) f << ",0";
     f << '\n';
   }
 }
