@@ -56,6 +56,7 @@ if(PEIC_BUILD_TESTS AND TARGET peic_lcm_pingpong AND TARGET peic_gp_study)
     add_test(NAME bench_programs.${t}
       COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/apps/bench_programs_test.py
               --bin ${CMAKE_CURRENT_BINARY_DIR} --repo ${PROJECT_SOURCE_DIR} ${t})
-    set_tests_properties(bench_programs.${t} PROPERTIES LABELS integration TIMEOUT 180)
+    set_tests_properties(bench_programs.${t} PROPERTIES LABELS integration TIMEOUT 180
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
   endforeach()
 endif()
