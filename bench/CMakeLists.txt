@@ -36,3 +36,27 @@ if(PEIC_NATIVE AND NOT PEIC_MARCH_NATIVE)
   target_compile_options(peic_bench PRIVATE -march=native)
   target_compile_definitions(peic_bench PRIVATE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
+# peic_lcm_pingpong (floor/): the LCM ping-pong under the loop's round trip (bench/loop --floor).
+# Its own program, not a Google Benchmark: two processes, one per side.
+if(TARGET peic_cli AND TARGET peic_lcm)
+  add_executable(peic_lcm_pingpong floor/lcm_pingpong.cpp)
+  target_link_libraries(peic_lcm_pingpong PRIVATE peic_cli peic::lcm peic::peic)
+endif()
+# peic_gp_study (study/): accuracy per microsecond of the learned models (bench/README.md).
+if(TARGET peic_cli AND TARGET peic_experiment_lib)
+  add_executable(peic_gp_study study/gp_study.cpp)
+  target_link_libraries(peic_gp_study PRIVATE peic_cli peic_experiment_lib)
+endif()
+
+# Their tests (test/apps/bench_programs_test.py: conventions, bad input, the ping-pong in each
+# mode), registered here because bench/ is configured after test/.
+if(PEIC_BUILD_TESTS AND TARGET peic_lcm_pingpong AND TARGET peic_gp_study)
+  foreach(t Usage.test_help_exits_0_on_stdout Usage.test_bad_values_are_usage_errors
+            Usage.test_bad_input_says_what_is_wrong PingPong.test_every_mode_answers_and_reports_its_threads)
+    add_test(NAME bench_programs.${t}
+      COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/apps/bench_programs_test.py
+              --bin ${CMAKE_CURRENT_BINARY_DIR} --repo ${PROJECT_SOURCE_DIR} ${t})
+    set_tests_properties(bench_programs.${t} PROPERTIES LABELS integration TIMEOUT 180
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  endforeach()
+endif()

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "common/gains_json.hpp"
 #include "common/lcm_cli.hpp"
 
 namespace peic::apps {
@@ -48,16 +49,7 @@ cli::Json controller_results(const ControllerRun& run) {
   j["m"] = rd.dof() - rd.num_actuated;
   j["balance_loss_limit"] = cfg.run.balance_loss_limit;
   j["reference_ramp_s"] = cfg.trajectory.ramp();
-  Json gains;
-  const auto& g = cfg.gains;
-  const std::pair<const char*, const std::vector<control::ScheduledGain>*> all[] = {
-      {"kp1", &g.kp1}, {"kd1", &g.kd1}, {"kp2", &g.kp2}, {"kd2", &g.kd2}};
-  for (const auto& [name, list] : all) {
-    Json a = Json::array();
-    for (const auto& k : *list) a.push_back({{"k0", k.k0}, {"k1", k.k1}, {"min", k.min}, {"max", k.max}});
-    gains[name] = a;
-  }
-  j["gains"] = gains;
+  j["gains"] = cli::gains_json(cfg.gains);
   const char* policy = run.realtime.policy == rt::RealtimePolicy::kRequired  ? "required"
                        : run.realtime.policy == rt::RealtimePolicy::kIgnore ? "ignore"
                                                                             : "preferred";

@@ -394,6 +394,7 @@ py::dict run_log_dict(const experiment::RunLog& log) {
   d["u"] = rows(log.u);
   d["var"] = rows(log.var);
   d["qdd_cmd"] = rows(log.qdd_cmd);
+  d["excitation"] = rows(log.excitation);  // the excitation applied (after a back-off), 0 without one
   d["bem_ok"] = Eigen::VectorXi(log.bem_ok.head(K));
   d["saturated"] = Eigen::VectorXi(log.saturated.head(K));
   d["n"] = log.n;
@@ -483,7 +484,7 @@ PYBIND11_MODULE(_peic, m) {
            [](const gp::GpModel& g, const std::string& path, const std::string& ns) { gp::export_header(g, path, ns); },
            py::arg("path"), py::arg("namespace") = "peic_gp_model",
            "Writes the model as a C++ header of constexpr arrays (peic/gp/static_model.hpp).")
-      .def("info_json", &gp::model_info_json, "What peic_gp info prints (JSON text).")
+      .def("info_json", [](const gp::GpModel& g) { return gp::model_info_json(g); }, "What peic_gp info prints (JSON text).")
       .def_property_readonly("input_dim", &gp::GpModel::input_dim)
       .def_property_readonly("num_outputs", &gp::GpModel::num_outputs)
       .def_property_readonly("input_names", &gp::GpModel::input_names)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "peic/core/error.hpp"
 #include "peic/dynamics/coordinate_map.hpp"
@@ -32,6 +33,7 @@ RunLog make_run_log(int n, int m, int K) {
     M->setZero(K, N);
   log.qa_ref.setZero(K, n);
   log.u.setZero(K, n);
+  log.excitation.setZero(K, n);
   log.qe.setZero(K, m);
   log.bem_ok.setZero(K);
   log.saturated.setZero(K);
@@ -111,10 +113,13 @@ RunLog run_loop(Plant& plant, control::BalanceController* controller, const VecN
       u.setZero();  // the plant's watchdog
     }  // else: the plant holds the last input
     if (outage == 0 && !opt.excitation.empty()) {
+      // the back-off (a closed loop's excitation, on the true joint state and the law's data)
+      const double scale = controller && opt.excitation_scale ? opt.excitation_scale(th, controller->data()) : 1.0;
       for (int i = 0; i < n; ++i) {
         double x, xd, xdd;
         opt.excitation[i].eval(t, x, xd, xdd);
-        u[i] = std::clamp(u[i] + x, -u_max[i], u_max[i]);
+        log.excitation(k, i) = scale * x;
+        u[i] = std::clamp(u[i] + scale * x, -u_max[i], u_max[i]);
       }
     }
     // log the sample the controller saw and the input it produced
@@ -224,7 +229,9 @@ ErrorStats error_stats(const RunLog& log, double t_from) {
   s.mean_abs_eu = u.mean;
   s.std_abs_eu = u.std;
   s.max_abs_eu = u.max;
-  s.max_abs_qu = abs_error_stats(t, log.q_true.topRows(K).rightCols(m), t_from).max.maxCoeff();
+  s.samples = a.samples;
+  s.max_abs_qu = s.empty() ? std::numeric_limits<double>::quiet_NaN()
+                           : abs_error_stats(t, log.q_true.topRows(K).rightCols(m), t_from).max.maxCoeff();
   return s;
 }
 
@@ -244,6 +251,7 @@ void write_csv(const RunLog& log, const std::string& path) {
   f << ",bem_ok,saturated";
   for (int i = 0; i < N; ++i) f << ",qdd" << i;
   for (int i = 0; i < N; ++i) f << ",qdd_cmd" << i;
+  for (int i = 0; i < log.n; ++i) f << ",excitation" << i;
   f << '\n';
   f.precision(9);
   for (int k = 0; k < log.steps; ++k) {
@@ -262,6 +270,8 @@ void write_csv(const RunLog& log, const std::string& path) {
     f << ',' << log.bem_ok[k] << ',' << log.saturated[k];
     row(log.qdd_true);
     row(log.qdd_cmd);
+    if (log.excitation.rows() >= log.steps) row(log.excitation);
+    else for (int i = 0; i < log.n; ++i) f << ",0";
     f << '\n';
   }
 }

@@ -58,6 +58,7 @@
 #include "peic/dynamics/model.hpp"
 #include "peic/experiment/closed_loop.hpp"
 #include "peic/gp/gp_model.hpp"
+#include "peic/gp/local.hpp"
 #include "peic/gp/train.hpp"
 
 namespace peic::experiment {
@@ -122,6 +123,7 @@ HoldoutSplit holdout_split(const Eigen::VectorXd& t, double block_s, int every, 
 
 /// RMS(mu(x) - y) per channel of `model` over the rows of d.
 Eigen::VectorXd rms_error(const gp::GpModel& model, const LearningData& d);
+Eigen::VectorXd rms_error(const gp::LocalGpModel& model, const LearningData& d);
 
 // ---- the pipeline -----------------------------------------------------------
 
@@ -145,6 +147,40 @@ struct LearnOptions {
   /// MuJoCo collection: the same targets, split, fit and validation on its samples.
   std::optional<RunLog> recorded;
   std::function<void(const std::string&)> log;  ///< progress (optional)
+  /// Rounds (> 1: bootstrap, below): round 1 collects under the stabilizer, round r > 1 under the
+  /// experiment's own controller with round r - 1's validated GP; each round relearns on every
+  /// episode so far and is validated. 1: the single collection above.
+  int rounds = 1;
+  /// Per round: episodes from rest, each ending at a joint or balance limit (on hardware a user
+  /// catches the robot and starts again), until the usable data reach excitation.duration_s.
+  int max_episodes = 40;
+};
+
+// Rounds (LearnOptions::rounds > 1). Where the model-based stabilizer cannot hold the plant
+// under the excitation, collect with what holds: many short episodes from rest (each with the
+// excitation's phases drawn anew, so the episodes differ), the excitation backing off near a limit
+// (kBackoffMargin: its scale falls linearly from 1 at half the margin left -- of a joint's range,
+// of |q_u| and of the BEM error |e_u| against the balance limit -- to 0 at the limit; recorded in
+// RunLog::excitation), every episode's last kEpisodeDropBeforeFailure s before a failure dropped.
+// Then collect again under the learned controller (what a user on hardware does next) and relearn.
+// Every round's refit is validated on held-out data, and in closed loop: the next round's
+// collection runs under it, and a model is returned only once a collection under it ran its whole
+// duration (then the rounds end). A refit that fails its held-out validation keeps the model
+// before it for the next round's check; no model passing its closed-loop check within `rounds`
+// rounds refuses (FitRefused).
+inline constexpr double kBackoffMargin = 0.5;
+inline constexpr double kEpisodeDropBeforeFailure = 0.2;
+
+/// One round of LearnOptions::rounds.
+struct RoundReport {
+  int round = 0;
+  std::string controller;          ///< what collected: the stabilizer, or the law with round r - 1's GP
+  int episodes = 0, failed_episodes = 0;
+  double seconds = 0.0;            ///< collected (plant time)
+  bool completed = false;          ///< the round's last episode ran its whole duration
+  double mean_excitation_scale = 1.0;  ///< the back-off's mean scale over the round's samples
+  Eigen::VectorXd validation_error;    ///< of the round's refit (relative, per channel)
+  bool accepted = false;
 };
 
 /// Seed step between fit attempts (a prime, apart from gp::fit's channel stride 7919).
@@ -185,6 +221,10 @@ struct LearningReport {
   LearningData validation;    ///< the held-out rows (never trained on)
   ValidationReport validation_report;
   gp::GpModel model;
+  /// excitation.experts > 1: local GP experts with model's hyperparameters (gp/local.hpp);
+  /// what peic_learn writes then. Its relative validation error per channel beside.
+  std::shared_ptr<const gp::LocalGpModel> local;
+  Eigen::VectorXd local_validation_error;
   int half_window = 0;        ///< Savitzky-Golay half window [samples]
   std::vector<std::vector<int>> qdd_used;  ///< per channel: the coordinates whose qdd enters it
   Eigen::VectorXd qdd_rms_error;  ///< diagnostics: RMS(qdd_sg - qdd_true) per coordinate (evaluation only)
@@ -192,7 +232,18 @@ struct LearningReport {
   Eigen::VectorXd fit_rms_error;  ///< RMS(mu(x) - H^e) per channel over the training rows (not held out)
   Eigen::VectorXd target_rms;     ///< RMS(H^e) per channel over all usable rows
   double collect_seconds = 0.0, train_seconds = 0.0;  ///< wall time
+  std::vector<RoundReport> rounds;  ///< LearnOptions::rounds > 1
 };
+
+/// The GP of a learned report refit on its training rows (rep.train, the same qdd masks) with
+/// rep.model's hyperparameters held fixed and M inducing points per channel chosen from the
+/// rows (gp::fit without optimization): M changes, the kernel does not. Needs every channel on
+/// the same inputs (qdd_inputs auto or all); throws peic::Error otherwise.
+gp::GpModel refit(const LearningReport& rep, const ExperimentConfig& cfg, int M, std::uint64_t seed = 1);
+/// The same as K local experts over regions of (q, qd) (gp::fit_local), M inducing points each,
+/// L blended per query. What learn() builds for excitation.experts > 1.
+gp::LocalGpModel refit_local(const LearningReport& rep, const ExperimentConfig& cfg, int M, int K, int L,
+                             std::uint64_t seed = 1);
 
 /// Step 1 only: the collection run of an experiment config with an excitation section.
 RunLog collect(const ExperimentConfig& cfg, const std::string& repo_root, double duration_s = -1.0);
