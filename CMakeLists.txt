@@ -147,6 +147,10 @@ endif()
 if(PEIC_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+# The documentation site (target docs, not in ALL; test docs.*): the C++ API and the Python package
+if(PEIC_BUILD_APPS AND PEIC_BUILD_PYTHON)
+  add_subdirectory(docs)
+endif()
 
 # ---- install: headers, library, generated LCM headers, apps, models, configs, peicConfig.cmake ----
 include(CMakePackageConfigHelpers)

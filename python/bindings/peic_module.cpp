@@ -605,7 +605,7 @@ PYBIND11_MODULE(_peic, m) {
   py::class_<Plant>(m, "Plant",
                     "The MuJoCo plant of an experiment file (its plant part: MJCF, sensors, rate, initial\n"
                     "state) or of a robot file at rate_hz, stepped one control period at a time as\n"
-                    "run_closed_loop and peic_plant --lockstep step it. A loop closed in Python:\n"
+                    "run_closed_loop and peic_plant --lockstep step it. A loop closed in Python::\n\n"
                     "    obs = plant.reset()\n"
                     "    while obs.t < 10:\n"
                     "        obs = plant.step(controller.step(obs.t, obs.q, obs.qd))")
@@ -654,7 +654,7 @@ PYBIND11_MODULE(_peic, m) {
         py::arg("t"), py::arg("e"), py::kw_only(), py::arg("t_from") = 0.0,
         py::arg("t_end") = std::numeric_limits<double>::infinity(),
         "Table I's statistics of an error signal e (rows at times t): mean, std (of the population) and\n"
-        "max of |e| per column over t_from <= t < t_end, and the number of samples; NaN where none.\n"
+        "max of ``|e|`` per column over t_from <= t < t_end, and the number of samples; NaN where none.\n"
         "The C++ experiment::abs_error_stats, which peic_closed_loop uses too.");
   m.def("learn", &learn, py::arg("config"), py::kw_only(), py::arg("out") = "", py::arg("seed") = 1,
         py::arg("duration") = py::none(), py::arg("repo") = "", py::arg("verbose") = false,

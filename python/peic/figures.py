@@ -44,7 +44,7 @@ TABLE_I_COLUMNS = ((("eic-gp", "n1"), "S^n1"), (("eic-gp", "n2"), "S^n2"), (("ei
 
 def table_i(runs):
     """Table I as data, one dict per column (S^n1, S^n2, model-based): the run's label, mean and std
-    of |e1| and |e2| in rad (None where the column has no run), whether and when it diverged, and
+    of ``|e1|`` and ``|e2|`` in rad (None where the column has no run), whether and when it diverged, and
     the paper's hardware figures."""
     by = {(r["controller"], r["nominal"]): r for r in runs}
     table = []

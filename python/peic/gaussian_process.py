@@ -31,20 +31,21 @@ NORMALIZE = ("none", "inputs", "targets", "both")
 class GaussianProcess(RegressorMixin, BaseEstimator):
     """peic's GP regression as a scikit-learn estimator (see the module's text).
 
-    Parameters
-    ----------
-    sparse : "none" (exact), "sod" (a subset of n_basis training points) or "vfe" (Titsias'
+    :param sparse: "none" (exact), "sod" (a subset of n_basis training points) or "vfe" (Titsias'
         variational free energy with n_basis inducing points, or the given ``inducing``).
-    n_basis : M for sod / vfe (at most the number of training rows: fewer rows use them all).
-    lengthscales, signal_var, noise_var : the kernel's hyperparameters (a lengthscale per input,
-        or one for all); the first start of the optimizer, or with optimize=False the model's.
-    optimize : fit the hyperparameters (True) or use them as given (False: all three needed).
-    restarts : optimizer starts per output.
-    normalize : "none", "inputs", "targets" or "both": optimize in standardized units.
-    max_iter, hyperopt_subset : L-BFGS iterations per start; sod / vfe: the hyperparameters are
-        first fitted as an exact GP on a random subset of this many rows.
-    inducing : vfe's inducing inputs (M x n_features), e.g. fitted by another tool.
-    random_state : seed of the restarts and of the subsets (int, or None for 1).
+    :param n_basis: M for sod / vfe (at most the number of training rows: fewer rows use them all).
+    :param lengthscales: the kernel's lengthscales (one per input, or one for all).
+    :param signal_var: its signal variance.
+    :param noise_var: its noise variance. These three are the optimizer's first start, or with
+        optimize=False the model's.
+    :param optimize: fit the hyperparameters (True) or use them as given (False: all three needed).
+    :param restarts: optimizer starts per output.
+    :param normalize: "none", "inputs", "targets" or "both": optimize in standardized units.
+    :param max_iter: L-BFGS iterations per start.
+    :param hyperopt_subset: sod / vfe: the hyperparameters are first fitted as an exact GP on a random
+        subset of this many rows.
+    :param inducing: vfe's inducing inputs (M x n_features), e.g. fitted by another tool.
+    :param random_state: seed of the restarts and of the subsets (int, or None for 1).
     """
 
     def __init__(self, sparse="none", n_basis=256, lengthscales=None, signal_var=None, noise_var=None,

@@ -1,11 +1,11 @@
-"""Progress and verbosity with one meaning in every peic program, Python and C++ alike:
+"""Progress and verbosity with one meaning in every peic program, Python and C++ alike::
 
     -q, --quiet     errors only: no progress, event or summary lines (stderr)
     (neither)       progress (a tqdm bar with its ETA on a terminal), events, summaries
     -v, --verbose   also the details: each program started, with its command line
 
 What a program was asked to write (its files, a table on stdout) does not depend on them.
-The C++ programs take the same flags (apps/common/cli.cpp, cli::verbosity()).
+The C++ programs take the same flags (apps/common/cli.cpp, cli::verbosity()). In a script::
 
     ap = argparse.ArgumentParser(...)
     progress.add_arguments(ap)

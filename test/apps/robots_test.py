@@ -128,8 +128,8 @@ class RobotAsData(unittest.TestCase):
         # each "  |e_" statistics line the page shows must be what the command prints: exactly for a
         # run without a GP (lockstep runs are deterministic on any x86-64 host), and for a run with a
         # GP model number by number within 20 % or one unit of the page's last digit (its GP kernels
-        # are chosen for the CPU and differ by rounding, README "GP runs"; the page's timings are not
-        # compared)
+        # are chosen for the CPU and differ by rounding, docs/results.md "GP runs: the last digit";
+        # the page's timings are not compared)
         doc = pathlib.Path(ARGS.repo, "docs", "new-robot.md").read_text()
         blocks, block, fence = [], None, False
         for line in doc.splitlines():

@@ -92,7 +92,7 @@ ceres::Jet<double, N> with_gradient(double val, const double* grad, const ceres:
 }
 
 /// CRTP helper: implements the three mean_channel overloads with Derived's
-/// template <class T> T mean_channel_t(ResidualWorkspace& ws, int channel, const T* x) const.
+/// `template <class T> T mean_channel_t(ResidualWorkspace& ws, int channel, const T* x) const`.
 template <class Derived>
 class ResidualModelImpl : public ResidualModel {
  public:

@@ -46,7 +46,7 @@ struct RigidBody {
   /// Inertia tensor about the centre of mass, body-frame axes.
   Eigen::Matrix3d inertia_com = Eigen::Matrix3d::Zero();
   /// Joint viscous damping [N m s/rad; prismatic N s/m] and Coulomb friction [N m; prismatic N]
-  /// (URDF <dynamics>); not part of H here: the physical model adds the damping.
+  /// (URDF `<dynamics>`); not part of H here: the physical model adds the damping.
   double damping = 0.0;
   double friction = 0.0;
   double lower = -std::numeric_limits<double>::infinity();
@@ -93,7 +93,7 @@ class RigidBodyChain {
   /// Name of the file (or source) the chain was built from, for messages.
   const std::string& source() const { return source_; }
   void set_source(const std::string& source) { source_ = source; }
-  /// Name of the robot (URDF <robot name>).
+  /// Name of the robot (URDF `<robot name>`).
   const std::string& robot_name() const { return robot_name_; }
   void set_robot_name(const std::string& name) { robot_name_ = name; }
 

@@ -27,7 +27,7 @@ void write_csv(const std::string& path, const std::vector<std::string>& header, 
 /// "a,b,c" -> {"a","b","c"} (trimmed, empty entries refused with peic::Error).
 std::vector<std::string> split_list(const std::string& s);
 
-/// Writes contents to path atomically (path.tmp.<pid> then rename); throws peic::FileError.
+/// Writes contents to path atomically (`path.tmp.<pid>`, then a rename); throws peic::FileError.
 void write_file_atomic(const std::string& path, const std::string& contents);
 
 }  // namespace peic::gp
