@@ -14,7 +14,7 @@ namespace {
 // member-function subscribe dispatches through a pointer-to-member call that
 // GCC 12.2 compiles wrongly under -fsanitize=vptr (the handler gets this ==
 // nullptr; clang 14 and GCC without vptr are correct), which broke the
-// sanitizer build (README "Tests").
+// sanitizer build (docs/testing.md).
 template <class Listener>
 void dispatch(const lcm_recv_buf_t* rbuf, const char*, void* listener) {
   static_cast<Listener*>(listener)->on_message(rbuf->data, static_cast<int>(rbuf->data_size));

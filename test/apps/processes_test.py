@@ -421,7 +421,7 @@ class HostStall(unittest.TestCase):
 class FaultProxy(unittest.TestCase):
     """Faults between the processes (peic_lcm_fault_proxy), Furuta at 400 Hz in real time for 5 s:
     the controller never sends a non-finite command or one beyond the actuator limit, and its
-    reaction is the documented one and counted (README, "Faults and reactions")."""
+    reaction is the documented one and counted (docs/lcm.md, "Faults and reactions")."""
 
     def run_faults(self, *proxy_args, seconds=5):
         # The faults end 0.5 s before the plant does: the run's end (the plant's end-of-run

@@ -98,7 +98,7 @@ def test_the_jar_decodes_every_event_of_a_written_log_as_peic_lcm_log_does(java,
     assert {k: seen.get(k, 0) for k in KINDS} == {"state": n + 1, "command": n, "status": n}, seen
     assert seen.get("unknown", 0) > 0  # the broken and foreign messages: neither decoder takes them
     # lcm-spy's and lcm-logplayer-gui's type database, with the jar on the class path, knows each
-    # channel's type (Debian's lcm-spy script passes -Xincgc, which Java 17 refuses: README); the
+    # channel's type (Debian's lcm-spy script passes -Xincgc, which Java 17 refuses: docs/lcm.md); the
     # database's own class-scanning messages are on stdout too
     # (the broken messages on peic's channels have no type: "none")
     found = {tuple(line.split(",")) for line in java(log, "--spy-types")

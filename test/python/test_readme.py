@@ -1,6 +1,6 @@
 """README "Python": every example runs as written (from the repository root, its /tmp/ files in a
 fresh directory) and prints what the README shows: exactly but for the GP-EIC's figure, within
-20 % (its GP kernels are chosen for the CPU and differ by rounding, README "Results")."""
+20 % (its GP kernels are chosen for the CPU and differ by rounding, docs/results.md)."""
 import os
 import pathlib
 import re
