@@ -15,7 +15,7 @@ from setuptools.dist import Distribution
 HERE = os.path.dirname(os.path.abspath(__file__))
 BUILD = os.path.abspath(os.environ.get("PEIC_BUILD_DIR") or os.path.join(HERE, "build"))
 PROGRAMS = ["peic_plant", "peic_controller", "peic_learn", "peic_error_bound", "peic_replay", "peic_closed_loop",
-            "peic_gp", "peic_model_info", "peic_lcm_log", "peic_lcm_inject", "peic_lcm_fault_proxy"]
+            "peic_design", "peic_gp", "peic_model_info", "peic_lcm_log", "peic_lcm_inject", "peic_lcm_fault_proxy"]
 
 
 def version():

@@ -6,6 +6,7 @@ Used by peic.experiment (furuta, leg, all); also runnable on an output dir:
 
 import csv
 import json
+import math
 import os
 import sys
 
@@ -39,34 +40,61 @@ def _plt():
     return plt
 
 
-TABLE_I_COLUMNS = ((("eic-gp", "n1"), "S^n1"), (("eic-gp", "n2"), "S^n2"), (("eic-model", "physical"), "Model-based"))
+# Table I's columns: the paper's three, then the LQR baseline (law: lqr, its weights from
+# peic_design) when the runs have one; (run key, column name, markdown heading)
+TABLE_I_COLUMNS = ((("eic-gp", "n1"), "S^n1", "$S^{n1}$"), (("eic-gp", "n2"), "S^n2", "$S^{n2}$"),
+                   (("eic-model", "physical"), "Model-based", "Model-based"))
+TABLE_I_BASELINE = (("lqr-model", "physical"), "LQR (physical model)", "LQR (physical model, designed weights)")
+
+
+def table_i_columns(runs):
+    """The columns of Table I for these runs: the paper's three, and the LQR baseline's if it ran."""
+    keys = {(r["controller"], r["nominal"]) for r in runs}
+    return TABLE_I_COLUMNS + ((TABLE_I_BASELINE,) if TABLE_I_BASELINE[0] in keys else ())
 
 
 def table_i(runs):
-    """Table I as data, one dict per column (S^n1, S^n2, model-based): the run's label, mean and std
-    of ``|e1|`` and ``|e2|`` in rad (None where the column has no run), whether and when it diverged, and
-    the paper's hardware figures."""
+    """Table I as data, one dict per column (S^n1, S^n2, model-based, and the LQR baseline when it
+    ran): the run's label, mean and std of ``|e1|`` and ``|e2|`` in rad (None where the column has no run;
+    NaN where its window had no samples, window_samples 0), whether and when it diverged, and the
+    paper's hardware figures (None for the baseline, which the paper has not)."""
     by = {(r["controller"], r["nominal"]): r for r in runs}
     table = []
-    for key, column in TABLE_I_COLUMNS:
+    for key, column, _ in table_i_columns(runs):
         r = by.get(key)
+        p = PAPER_TABLE_I.get(key)
         cell = {"column": column, "controller": key[0], "nominal": key[1],
-                "paper": {f"e{k + 1}": PAPER_TABLE_I[key][k] for k in range(2)}}
-        cell.update({"label": None, "measured": None, "diverged": None, "diverge_time_s": None} if r is None else
+                "paper": {f"e{k + 1}": p[k] for k in range(2)} if p else None}
+        cell.update({"label": None, "measured": None, "window_samples": None, "diverged": None,
+                     "diverge_time_s": None} if r is None else
                     {"label": r["label"], "diverged": r["diverged"], "diverge_time_s": r["diverge_time_s"],
+                     "window_samples": r.get("window_samples"),
                      "measured": {f"e{k + 1}": (r["e_abs_mean"][k], r["e_abs_std"][k]) for k in range(2)}})
         table.append(cell)
     return table
 
 
+def stat_cell(run, k):
+    """mean ± std of ``|e_k|`` over a run's statistics window; a window without samples says so."""
+    m, sd = run["e_abs_mean"][k], run["e_abs_std"][k]
+    if m is None or sd is None or not (math.isfinite(m) and math.isfinite(sd)):
+        why = f"failed at t = {run['diverge_time_s']:.2f} s" if run.get("diverged") and run.get("diverge_time_s") else \
+            "none in the window"
+        return f"no samples ({why})"
+    return f"{m:.3f} ± {sd:.3f}"
+
+
 def table_i_markdown(runs):
-    """Table I as the paper lays it out, measured beside the paper's numbers."""
-    order = [key for key, _ in TABLE_I_COLUMNS]
+    """Table I as the paper lays it out, measured beside the paper's numbers; with an LQR run
+    a column beside the model-based EIC (no paper value)."""
+    columns = table_i_columns(runs)
+    order = [key for key, _, _ in columns]
+    names = [name for _, _, name in columns]
     by = {(r["controller"], r["nominal"]): r for r in runs}
-    head = "| | " + " | ".join(["$S^{n1}$", "$S^{n2}$", "Model-based"]) + " |"
+    head = "| | " + " | ".join(names) + " |"
     lines = ["Table I — tracking errors of the rotary inverted pendulum, mean ± one standard deviation (rad), "
              "t after the reference ramp; measured in simulation (this run) and on hardware (paper).", "", head,
-             "|---|---|---|---|"]
+             "|---" * (len(order) + 1) + "|"]
     for k, name in ((0, "\\|e1\\|"), (1, "\\|e2\\|")):
         meas, paper = [], []
         for key in order:
@@ -74,12 +102,12 @@ def table_i_markdown(runs):
             if r is None:
                 meas.append("—")
             else:
-                cell = f"{r['e_abs_mean'][k]:.3f} ± {r['e_abs_std'][k]:.3f}"
+                cell = stat_cell(r, k)
                 if r["diverged"]:
                     cell += f" (diverged at {r['diverge_time_s']:.1f} s)"
                 meas.append(cell)
-            p = PAPER_TABLE_I[key][k]
-            paper.append(f"{p[0]:.3f} ± {p[1]:.3f}")
+            p = PAPER_TABLE_I.get(key)
+            paper.append(f"{p[k][0]:.3f} ± {p[k][1]:.3f}" if p else "—")
         lines.append(f"| {name} measured | " + " | ".join(meas) + " |")
         lines.append(f"| {name} paper | " + " | ".join(paper) + " |")
     return "\n".join(lines) + "\n"
@@ -92,6 +120,8 @@ def figure_3(out_dir, runs, path):
     first = True
     for r in runs:
         key = (r["controller"], r["nominal"])
+        if key not in PAPER_TABLE_I:  # Fig. 3 draws the paper's controllers (the LQR baseline is in Table I)
+            continue
         c = read_columns(os.path.join(out_dir, r["csv"]))
         t, col, lab = c["t"], COLORS.get(key), LABELS.get(key, f"{key[0]}/{key[1]}")
         if first:
