@@ -158,6 +158,10 @@ endif()
 if(PEIC_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+# The documentation site (target docs, not in ALL; test docs.*): the C++ API and the Python package
+if(PEIC_BUILD_APPS AND PEIC_BUILD_PYTHON)
+  add_subdirectory(docs)
+endif()
 
 # ---- install: headers, libraries, generated LCM headers, models, configs, the CMake
 # package (one export set per component, cmake/peicConfig.cmake.in) and peic.pc ----

@@ -5,13 +5,13 @@ every joint's viscous damping and Coulomb friction, each uniform within +-spread
 the draw of scripts/plant-sweep, ``make_variant``), runs each controller on each variant
 (``peic_closed_loop CONFIG --plant-model VARIANT --bem-time-budget-ms 0 --stats-from RAMP``,
 lockstep, deterministic) and reports per controller the fraction that balanced and the worst
-tracking (the largest mean |e| after the ramp among the variants that balanced).
+tracking (the largest mean ``|e|`` after the ramp among the variants that balanced).
 
 The runs go to all local cores by default (threads, each one a peic_closed_loop process) or to
 a Dask cluster (Debian's python3-distributed) given its scheduler address: a task carries the
 variant's MJCF text, so a worker needs peic_closed_loop at the path peic.programs found here
 and the repository's configs and models (``repo``), not this machine's files. A progress bar
-with its ETA counts the runs on stderr (-q: none; -v: also each run as it ends).
+with its ETA counts the runs on stderr (-q: none; -v: also each run as it ends). For example::
 
     PYTHONPATH=build/python python3 -m peic.envelope --config configs/furuta_eic_physical.yaml --variants 20
     PYTHONPATH=build/python scripts/envelope --config A.yaml --config B.yaml --scheduler tcp://host:8786
@@ -100,7 +100,7 @@ def config_ramp(config):
 
 
 def parse_closed_loop(rc, out):
-    """peic_closed_loop's result: balanced, fail time, the |e| means (None: no samples)."""
+    """peic_closed_loop's result: balanced, fail time, the ``|e|`` means (None: no samples)."""
     m = re.search(r"FAILED at t = ([0-9.]+) s", out)
     ea = [float(x) for x in re.findall(r"\|e_a\d\| = ([0-9.]+)", out)]
     eu = [float(x) for x in re.findall(r"\|e_u\d\| = ([0-9.]+)", out)]

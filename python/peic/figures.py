@@ -55,7 +55,7 @@ def table_i_columns(runs):
 
 def table_i(runs):
     """Table I as data, one dict per column (S^n1, S^n2, model-based, and the LQR baseline when it
-    ran): the run's label, mean and std of |e1| and |e2| in rad (None where the column has no run;
+    ran): the run's label, mean and std of ``|e1|`` and ``|e2|`` in rad (None where the column has no run;
     NaN where its window had no samples, window_samples 0), whether and when it diverged, and the
     paper's hardware figures (None for the baseline, which the paper has not)."""
     by = {(r["controller"], r["nominal"]): r for r in runs}
@@ -75,7 +75,7 @@ def table_i(runs):
 
 
 def stat_cell(run, k):
-    """mean ± std of |e_k| over a run's statistics window; a window without samples says so."""
+    """mean ± std of ``|e_k|`` over a run's statistics window; a window without samples says so."""
     m, sd = run["e_abs_mean"][k], run["e_abs_std"][k]
     if m is None or sd is None or not (math.isfinite(m) and math.isfinite(sd)):
         why = f"failed at t = {run['diverge_time_s']:.2f} s" if run.get("diverged") and run.get("diverge_time_s") else \
