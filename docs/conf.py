@@ -41,6 +41,8 @@ nitpick_ignore_regex += [  # C++ names that are not peic's: the libraries' and L
     ("cpp:identifier", r"(Eigen|ceres|std|YAML|nlohmann|lcm)(::.*)?|mj[A-Z]\w*|lcmt_\w+|timespec|pid_t"),
     # a template argument of a std:: type (std::unique_ptr<gp::LocalGpModel>) is looked up outside its scope
     ("cpp:identifier", r"gp::(GpModel|LocalGpModel)"),
+    # so is an array bound that is the class's own constant (ExitReport::events[kEventsKept])
+    ("cpp:identifier", r"k(EventsKept|OutagesKept)"),
 ]
 
 autodoc_member_order = "bysource"
