@@ -319,6 +319,37 @@ TEST(ControlLoopRun, LockstepSendsNothingWithoutAFreshStateWhereTheArrivalTrigge
   }
 }
 
+// Lockstep: however late the loop wakes for a state (here 3 periods, beyond the 2 of stale_s:
+// a loaded host), the plant is waiting for its answer, so the law answers it; in real time
+// (kArrival) a state that old is stale and gets the safe stop.
+TEST(ControlLoopRun, LockstepAnswersAStateTheLoopWokeLateForWhereRealTimeStopsSafely) {
+  for (Trigger trigger : {Trigger::kState, Trigger::kArrival}) {
+    test::FakeClock clock;
+    FakeLink link(clock);
+    link.wake_ns = 3 * kT;
+    const std::int64_t t0 = clock.now_ns();
+    for (int k = 0; k < 10; ++k) link.add_states(t0 + kMs + k * 10 * kT, 1, k);  // one per answer
+    link.end_of_run(t0 + kMs + 100 * kT, 10, 2);
+    LoopOptions o = arrival_options();
+    o.trigger = trigger;
+    o.state_wait_ns = 20 * kT;
+    ControlLoop loop(o, safety_options(), clock);
+    EchoLaw law;
+    std::atomic<bool> stop{false};
+    const ExitReport& r = loop.run(link, law, stop);
+    if (trigger == Trigger::kState) {
+      EXPECT_EQ(r.cause, ExitCause::kEndOfRun);
+      EXPECT_EQ(law.calls, 10);
+      EXPECT_EQ(r.safe_events, 0);
+      ASSERT_EQ(link.of(CommandMode::kRun).size(), 10u);
+      for (int k = 0; k < 10; ++k) EXPECT_EQ(link.of(CommandMode::kRun)[k].sequence, k);
+    } else {
+      EXPECT_EQ(law.calls, 0);
+      EXPECT_GE(r.safe_events, 1);
+    }
+  }
+}
+
 struct CountingObserver final : LoopObserver {
   int cycles = 0, stepped = 0, safe = 0;
   std::int64_t last_sequence = -1;

@@ -286,6 +286,9 @@ const ExitReport& ControlLoop::run(ControlLink& link, Law&& law, const std::atom
     view.qd = &last_.qd;
     const std::int64_t age_ns = c.wake_ns - last_.receive_ns;
     unsigned reasons = supervisor_.assess(c.wake_ns, view);
+    // kState (lockstep): the plant waits for this state's answer, so a fresh state is not stale
+    // however late the loop wakes for it; only a missing state is (a cycle without a fresh one)
+    if (opt_.trigger == Trigger::kState && fresh) reasons &= ~kStale;
     if ((reasons & kStale) && end_states > 0) {  // silent after its end of run: not a dead plant
       report_.cause = ExitCause::kEndOfRun;
       return StepResult::kStop;
